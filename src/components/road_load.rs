@@ -1,0 +1,236 @@
+//! Road load of a glider (MODEL.md §3).
+//!
+//! F = m·(1+δ)·a + m·g·(C_rr·cos θ + sin θ) + ½·ρ·C_dA·v̄², P = F·v̄, with
+//! rolling resistance only while v̄ > 0. F is affine in the mass, so a cycle's
+//! per-step terms are precomputed once ([`CycleForces`]) and a design with
+//! another mass costs one multiply-add per step.
+
+use std::sync::Arc;
+
+use serde::Deserialize;
+
+use crate::error::{require_in_range, require_non_negative, require_positive, Result};
+use crate::kinematics::{Kinematics, Step};
+
+/// Force of a step as an affine function of the vehicle mass:
+/// F = mass_kg·per_kg_n + fixed_n.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ForceTerms {
+    /// Force per kilogram of test mass (inertia, rolling, grade), N/kg.
+    pub per_kg_n: f64,
+    /// Mass-independent force (aerodynamic drag), N.
+    pub fixed_n: f64,
+}
+
+impl ForceTerms {
+    /// The force at test mass `mass_kg`, N.
+    #[inline]
+    pub fn force_n(&self, mass_kg: f64) -> f64 {
+        mass_kg.mul_add(self.per_kg_n, self.fixed_n)
+    }
+}
+
+/// A model of the forces resisting a vehicle's motion.
+pub trait RoadLoad {
+    /// Effective inertial mass per unit of test mass, 1 + δ.
+    fn inertia_factor(&self) -> f64;
+
+    /// Resistance at steady speed `speed_mps` on a grade (sin θ, cos θ),
+    /// excluding inertia, at test mass `mass_kg`, N.
+    fn resistance_n(&self, mass_kg: f64, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> f64 {
+        let terms = self.steady_terms(speed_mps, sin_grade, cos_grade);
+        terms.force_n(mass_kg)
+    }
+
+    /// Steady-state (non-inertial) force terms at a speed and grade.
+    fn steady_terms(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> ForceTerms;
+
+    /// The affine force terms of a cycle step, inertia included.
+    fn step_terms(&self, step: &Step) -> ForceTerms {
+        let mut terms = self.steady_terms(step.speed_mps, step.sin_grade, step.cos_grade);
+        terms.per_kg_n += self.inertia_factor() * step.accel_mps2;
+        terms
+    }
+
+    /// Gross vehicle weight rating, kg.
+    fn gvwr_kg(&self) -> f64;
+
+    /// Wheel (rolling) radius, m.
+    fn wheel_radius_m(&self) -> f64;
+}
+
+/// The glider: body, chassis and occupants, without powertrain (the
+/// `[glider]` table of a vehicle file).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Glider {
+    /// Glider mass incl. two occupants, kg.
+    pub mass_kg: f64,
+    /// Gross vehicle weight rating, kg.
+    pub gvwr_kg: f64,
+    /// Drag area C_d·A, m².
+    pub cda_m2: f64,
+    /// Rolling-resistance coefficient C_rr.
+    pub crr: f64,
+    /// Air density ρ, kg/m³.
+    #[serde(default = "default_air_density_kg_per_m3")]
+    pub air_density_kg_per_m3: f64,
+    /// Wheel radius r_w, m.
+    pub wheel_radius_m: f64,
+    /// Gravitational acceleration g, m/s².
+    #[serde(default = "default_gravity_mps2")]
+    pub gravity_mps2: f64,
+    /// Rotating-mass factor δ (inertia of wheels and driveline over m).
+    #[serde(default)]
+    pub rotating_mass_factor: f64,
+}
+
+fn default_air_density_kg_per_m3() -> f64 {
+    Glider::DEFAULT_AIR_DENSITY_KG_PER_M3
+}
+
+fn default_gravity_mps2() -> f64 {
+    Glider::DEFAULT_GRAVITY_MPS2
+}
+
+impl Glider {
+    /// Default gravitational acceleration, m/s².
+    pub const DEFAULT_GRAVITY_MPS2: f64 = 9.81;
+    /// Default air density, kg/m³.
+    pub const DEFAULT_AIR_DENSITY_KG_PER_M3: f64 = 1.2;
+
+    /// Checks every parameter's range; field names are those of `[glider]`.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("glider.mass_kg", self.mass_kg)?;
+        require_positive("glider.gvwr_kg", self.gvwr_kg)?;
+        require_positive("glider.cda_m2", self.cda_m2)?;
+        require_in_range("glider.crr", self.crr, 0.0, 1.0)?;
+        require_positive("glider.air_density_kg_per_m3", self.air_density_kg_per_m3)?;
+        require_positive("glider.wheel_radius_m", self.wheel_radius_m)?;
+        require_positive("glider.gravity_mps2", self.gravity_mps2)?;
+        require_non_negative("glider.rotating_mass_factor", self.rotating_mass_factor)?;
+        Ok(())
+    }
+}
+
+impl RoadLoad for Glider {
+    fn inertia_factor(&self) -> f64 {
+        1.0 + self.rotating_mass_factor
+    }
+
+    fn steady_terms(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> ForceTerms {
+        let rolling = if speed_mps > 0.0 {
+            self.crr * cos_grade
+        } else {
+            0.0
+        };
+        ForceTerms {
+            per_kg_n: self.gravity_mps2 * (rolling + sin_grade),
+            fixed_n: 0.5 * self.air_density_kg_per_m3 * self.cda_m2 * speed_mps * speed_mps,
+        }
+    }
+
+    fn gvwr_kg(&self) -> f64 {
+        self.gvwr_kg
+    }
+
+    fn wheel_radius_m(&self) -> f64 {
+        self.wheel_radius_m
+    }
+}
+
+/// A cycle's kinematics with the road-load terms of every step, computed once
+/// per (cycle, road load) and shared by every design with that road load.
+#[derive(Debug, Clone)]
+pub struct CycleForces {
+    kinematics: Arc<Kinematics>,
+    terms: Arc<[ForceTerms]>,
+}
+
+impl CycleForces {
+    /// Precomputes the force terms of every step of `kinematics`.
+    pub fn new(kinematics: Arc<Kinematics>, road_load: &impl RoadLoad) -> Self {
+        let terms = kinematics
+            .steps()
+            .iter()
+            .map(|s| road_load.step_terms(s))
+            .collect();
+        CycleForces { kinematics, terms }
+    }
+
+    /// The shared kinematics.
+    pub fn kinematics(&self) -> &Arc<Kinematics> {
+        &self.kinematics
+    }
+
+    /// The per-step force terms, aligned with `kinematics().steps()`.
+    pub fn terms(&self) -> &[ForceTerms] {
+        &self.terms
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn ecocar() -> Glider {
+        Glider {
+            mass_kg: 1500.0,
+            gvwr_kg: 2000.0,
+            cda_m2: 0.75,
+            crr: 0.009,
+            air_density_kg_per_m3: 1.26,
+            wheel_radius_m: 0.348,
+            gravity_mps2: 9.81,
+            rotating_mass_factor: 0.0,
+        }
+    }
+
+    #[test]
+    fn force_is_the_sum_of_inertia_rolling_grade_and_drag() {
+        let g = Glider {
+            rotating_mass_factor: 0.1,
+            ..ecocar()
+        };
+        let angle = 0.02f64.atan();
+        let step = Step {
+            dt_s: 1.0,
+            speed_mps: 20.0,
+            accel_mps2: 0.5,
+            sin_grade: angle.sin(),
+            cos_grade: angle.cos(),
+        };
+        let expected = 1500.0 * 1.1 * 0.5
+            + 1500.0 * 9.81 * (0.009 * angle.cos() + angle.sin())
+            + 0.5 * 1.26 * 0.75 * 400.0;
+        assert!((g.step_terms(&step).force_n(1500.0) - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn no_rolling_resistance_at_rest() {
+        let terms = ecocar().steady_terms(0.0, 0.0, 1.0);
+        assert_eq!(terms.force_n(1500.0), 0.0);
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        let bad = Glider {
+            crr: 1.5,
+            ..ecocar()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("glider.crr:"));
+        let bad = Glider {
+            mass_kg: -1.0,
+            ..ecocar()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("glider.mass_kg:"));
+    }
+}

@@ -1,0 +1,125 @@
+//! Vehicle files (TOML): loading with `extends`, strict keys, validation.
+//!
+//! A vehicle file is a set of tables (`[glider]`, `[simulation]`, and the
+//! component tables). Unknown keys are rejected; every value is validated
+//! with a message naming the file and the dotted key. A file may say
+//! `extends = "base.toml"` (relative to the file, or absolute): its tables are
+//! merged key by key over the base file's, recursively; chains work and
+//! cycles are an error.
+
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+
+use crate::error::{Error, Result};
+
+/// Key naming the base file of a vehicle file.
+pub const EXTENDS_KEY: &str = "extends";
+
+/// Reads a vehicle file and every file it extends into one merged table.
+pub fn load_table(path: &Path) -> Result<toml::Table> {
+    load_chain(path, &mut Vec::new())
+}
+
+fn load_chain(path: &Path, visiting: &mut Vec<PathBuf>) -> Result<toml::Table> {
+    let shown = path.display().to_string();
+    let canonical = path.canonicalize().map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if visiting.contains(&canonical) {
+        return Err(
+            Error::invalid(EXTENDS_KEY, "files extend each other in a cycle").in_file(shown),
+        );
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut table = parse_table(&text).map_err(|e| e.in_file(shown.clone()))?;
+    let Some(base) = table.remove(EXTENDS_KEY) else {
+        return Ok(table);
+    };
+    let base = base.as_str().ok_or_else(|| {
+        Error::invalid(EXTENDS_KEY, "must be a file path string").in_file(shown.clone())
+    })?;
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
+    visiting.push(canonical);
+    let mut merged = load_chain(&base_path, visiting).map_err(|e| match e {
+        Error::Io { .. } => {
+            Error::invalid(EXTENDS_KEY, format!("cannot read base file: {e}")).in_file(shown)
+        }
+        other => other,
+    })?;
+    visiting.pop();
+    merge_into(&mut merged, table);
+    Ok(merged)
+}
+
+/// Parses TOML text into a table, with a 1-based line and column on errors.
+pub fn parse_table(text: &str) -> Result<toml::Table> {
+    text.parse::<toml::Table>()
+        .map_err(|e| toml_error(text, &e))
+}
+
+fn toml_error(text: &str, error: &toml::de::Error) -> Error {
+    let offset = error.span().map_or(0, |s| s.start).min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    Error::Toml {
+        line,
+        column,
+        message: error.message().trim().to_string(),
+    }
+}
+
+/// Merges `overlay` over `base` key by key: tables recursively, any other
+/// value (arrays included) replaced.
+pub fn merge_into(base: &mut toml::Table, overlay: toml::Table) {
+    for (key, value) in overlay {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(base_table)), toml::Value::Table(overlay_table)) => {
+                merge_into(base_table, overlay_table)
+            }
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
+/// Deserialises a merged table into `T`, naming the dotted key on errors.
+pub fn from_table<T: DeserializeOwned>(table: toml::Table) -> Result<T> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let field = e.path().to_string();
+        let message = e.into_inner().message().trim().to_string();
+        if field == "." {
+            Error::invalid("file", message)
+        } else {
+            Error::invalid(field, message)
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merge_replaces_leaves_and_keeps_the_rest() {
+        let mut base = parse_table("[a]\nx = 1\ny = [1, 2]\n[b]\nz = 3\n").unwrap();
+        merge_into(&mut base, parse_table("[a]\ny = [5]\n").unwrap());
+        assert_eq!(base["a"]["x"].as_integer(), Some(1));
+        assert_eq!(base["a"]["y"].as_array().unwrap().len(), 1);
+        assert_eq!(base["b"]["z"].as_integer(), Some(3));
+    }
+
+    #[test]
+    fn syntax_errors_carry_line_and_column() {
+        let err = parse_table("[glider]\nmass_kg = = 3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("line 2, column"), "{err}");
+    }
+}

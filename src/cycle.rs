@@ -1,0 +1,562 @@
+//! Drive cycles (MODEL.md §1): sampled speed traces, the embedded EPA
+//! schedules, the EcoCAR 4-cycle sub-cycles and their weights, a reader for
+//! user cycle files and resampling to a finer step.
+//!
+//! File format: CSV with a header row; columns `time_s` and one of
+//! `speed_mps`, `speed_kph`, `speed_mph`, and optionally `grade` (rise/run).
+//! Lines starting with `#` are comments.
+
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+use std::sync::OnceLock;
+
+use crate::error::{Error, Result};
+use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
+
+/// A sampled speed trace: strictly increasing times, speeds ≥ 0, road grade.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveCycle {
+    name: String,
+    time_s: Vec<f64>,
+    speed_mps: Vec<f64>,
+    grade: Vec<f64>,
+}
+
+impl DriveCycle {
+    /// Builds a cycle from samples; `grade` (rise/run) defaults to 0.
+    ///
+    /// Needs at least two samples, strictly increasing finite times, finite
+    /// speeds ≥ 0 and finite grades of the same length.
+    pub fn new(
+        name: impl Into<String>,
+        time_s: Vec<f64>,
+        speed_mps: Vec<f64>,
+        grade: Option<Vec<f64>>,
+    ) -> Result<Self> {
+        let name = name.into();
+        let grade = grade.unwrap_or_else(|| vec![0.0; time_s.len()]);
+        let fail = |message: String| Error::Cycle {
+            name: name.clone(),
+            message,
+        };
+        if time_s.len() < 2 {
+            return Err(fail(format!(
+                "needs at least 2 samples, has {}",
+                time_s.len()
+            )));
+        }
+        if speed_mps.len() != time_s.len() || grade.len() != time_s.len() {
+            return Err(fail(
+                "time, speed and grade columns differ in length".into(),
+            ));
+        }
+        for (i, w) in time_s.windows(2).enumerate() {
+            if !w[0].is_finite() || !w[1].is_finite() || w[1] <= w[0] {
+                return Err(fail(format!(
+                    "time must increase strictly: sample {} is {} s after {} s",
+                    i + 1,
+                    w[1],
+                    w[0]
+                )));
+            }
+        }
+        if let Some(i) = speed_mps.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(fail(format!("speed at sample {i} is {}", speed_mps[i])));
+        }
+        if let Some(i) = grade.iter().position(|g| !g.is_finite()) {
+            return Err(fail(format!("grade at sample {i} is {}", grade[i])));
+        }
+        Ok(DriveCycle {
+            name,
+            time_s,
+            speed_mps,
+            grade,
+        })
+    }
+
+    /// Reads a cycle file; the cycle is named after the file stem. Errors name
+    /// the file and, for content errors, the line.
+    pub fn from_csv_path(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "cycle".into());
+        Self::from_csv_str(&name, &text).map_err(|e| e.in_file(path.display().to_string()))
+    }
+
+    /// Parses cycle CSV text (see the module docs for the format).
+    pub fn from_csv_str(name: &str, text: &str) -> Result<Self> {
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let columns = Columns::from_header(reader.headers().map_err(csv_error)?)?;
+        let (mut time_s, mut speed_mps, mut grade) = (Vec::new(), Vec::new(), Vec::new());
+        for record in reader.records() {
+            let record = record.map_err(csv_error)?;
+            let line = record.position().map_or(0, |p| p.line());
+            let (t, v, g) = columns.parse(&record, line)?;
+            if let Some(&last) = time_s.last() {
+                if t <= last {
+                    return Err(Error::Line {
+                        line,
+                        message: format!("time {t} s does not come after {last} s"),
+                    });
+                }
+            }
+            time_s.push(t);
+            speed_mps.push(v);
+            grade.push(g);
+        }
+        if time_s.len() < 2 {
+            return Err(Error::Line {
+                line: 1,
+                message: format!("needs at least 2 data rows, found {}", time_s.len()),
+            });
+        }
+        DriveCycle::new(name, time_s, speed_mps, Some(grade))
+    }
+
+    /// The cycle's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Sample times, s.
+    pub fn time_s(&self) -> &[f64] {
+        &self.time_s
+    }
+
+    /// Sample speeds, m/s.
+    pub fn speed_mps(&self) -> &[f64] {
+        &self.speed_mps
+    }
+
+    /// Sample road grades (rise/run).
+    pub fn grade(&self) -> &[f64] {
+        &self.grade
+    }
+
+    /// Number of samples N.
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// Always false: a cycle has at least two samples.
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    /// Duration t_{N−1} − t_0, s.
+    pub fn duration_s(&self) -> f64 {
+        self.time_s[self.len() - 1] - self.time_s[0]
+    }
+
+    /// Number of samples at standstill (v = 0).
+    pub fn idle_samples(&self) -> usize {
+        self.speed_mps.iter().filter(|v| **v == 0.0).count()
+    }
+
+    /// Idle share, % of samples with v = 0.
+    pub fn idle_pct(&self) -> f64 {
+        100.0 * self.idle_samples() as f64 / self.len() as f64
+    }
+
+    /// Highest sample speed, m/s.
+    pub fn max_speed_mps(&self) -> f64 {
+        self.speed_mps.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// The same cycle under another name.
+    pub fn renamed(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
+    }
+
+    /// Samples `first..=last` of the cycles `parts`, concatenated and re-timed
+    /// to start at 0 with the original spacing inside each part and the
+    /// first part's first spacing between parts.
+    fn splice(name: &str, parts: &[(&DriveCycle, usize, usize)]) -> Result<Self> {
+        let (mut time_s, mut speed_mps, mut grade) = (Vec::new(), Vec::new(), Vec::new());
+        for &(cycle, first, last) in parts {
+            let offset = match time_s.last() {
+                None => cycle.time_s[first],
+                Some(&t_end) => cycle.time_s[first] - t_end - (cycle.time_s[1] - cycle.time_s[0]),
+            };
+            for i in first..=last {
+                time_s.push(cycle.time_s[i] - offset);
+                speed_mps.push(cycle.speed_mps[i]);
+                grade.push(cycle.grade[i]);
+            }
+        }
+        DriveCycle::new(name, time_s, speed_mps, Some(grade))
+    }
+
+    /// Resamples to a finer step `dt_s` by linear interpolation of speed and
+    /// grade on the original samples; the last original sample is always
+    /// kept. A step equal to a uniform cycle's own returns it unchanged; a step
+    /// coarser than the cycle's smallest step is an error.
+    pub fn resampled(&self, dt_s: f64) -> Result<Self> {
+        crate::error::require_positive("simulation.dt_s", dt_s)?;
+        let min_step_s = self
+            .time_s
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        if dt_s > min_step_s * (1.0 + 1e-9) {
+            return Err(Error::invalid(
+                "simulation.dt_s",
+                format!(
+                    "{dt_s} s is coarser than the cycle `{}` step of {min_step_s} s; only finer steps are supported",
+                    self.name
+                ),
+            ));
+        }
+        if (dt_s - min_step_s).abs() <= 1e-9 * min_step_s && self.is_uniform() {
+            return Ok(self.clone());
+        }
+        let t0 = self.time_s[0];
+        let t_end = self.time_s[self.len() - 1];
+        let count = ((t_end - t0) / dt_s + 1e-9).floor() as usize;
+        let mut time_s: Vec<f64> = (0..=count).map(|i| t0 + i as f64 * dt_s).collect();
+        if t_end - time_s[count] > 1e-9 * dt_s {
+            time_s.push(t_end);
+        } else {
+            time_s[count] = t_end;
+        }
+        let speed_mps = time_s
+            .iter()
+            .map(|&t| self.interpolate(&self.speed_mps, t))
+            .collect();
+        let grade = time_s
+            .iter()
+            .map(|&t| self.interpolate(&self.grade, t))
+            .collect();
+        DriveCycle::new(self.name.clone(), time_s, speed_mps, Some(grade))
+    }
+
+    fn is_uniform(&self) -> bool {
+        let first = self.time_s[1] - self.time_s[0];
+        self.time_s
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - first).abs() <= 1e-9 * first)
+    }
+
+    fn interpolate(&self, values: &[f64], t: f64) -> f64 {
+        let i = self
+            .time_s
+            .partition_point(|&ti| ti <= t)
+            .clamp(1, self.len() - 1);
+        let (t0, t1) = (self.time_s[i - 1], self.time_s[i]);
+        let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+        values[i - 1] + w * (values[i] - values[i - 1])
+    }
+}
+
+/// Column layout of a cycle file, from its header.
+struct Columns {
+    time: usize,
+    speed: usize,
+    mps_per_unit: f64,
+    grade: Option<usize>,
+}
+
+impl Columns {
+    fn from_header(header: &csv::StringRecord) -> Result<Self> {
+        let (mut time, mut speed, mut grade) = (None, None, None);
+        for (i, name) in header.iter().enumerate() {
+            match name {
+                "time_s" => time = Some(i),
+                "speed_mps" => speed = Some((i, 1.0)),
+                "speed_kph" => speed = Some((i, MPS_PER_KPH)),
+                "speed_mph" => speed = Some((i, MPS_PER_MPH)),
+                "grade" => grade = Some(i),
+                other => {
+                    return Err(Error::Line {
+                        line: 1,
+                        message: format!(
+                            "unknown column `{other}` (expected time_s, speed_mps|speed_kph|speed_mph, optional grade)"
+                        ),
+                    })
+                }
+            }
+        }
+        let missing = |what: &str| Error::Line {
+            line: 1,
+            message: format!("header has no {what} column"),
+        };
+        let time = time.ok_or_else(|| missing("time_s"))?;
+        let (speed, mps_per_unit) =
+            speed.ok_or_else(|| missing("speed_mps, speed_kph or speed_mph"))?;
+        Ok(Columns {
+            time,
+            speed,
+            mps_per_unit,
+            grade,
+        })
+    }
+
+    fn parse(&self, record: &csv::StringRecord, line: u64) -> Result<(f64, f64, f64)> {
+        let field = |index: usize, what: &str| -> Result<f64> {
+            let text = record.get(index).unwrap_or("");
+            let value = f64::from_str(text).map_err(|_| Error::Line {
+                line,
+                message: format!("{what} `{text}` is not a number"),
+            })?;
+            if value.is_finite() {
+                Ok(value)
+            } else {
+                Err(Error::Line {
+                    line,
+                    message: format!("{what} is {value}"),
+                })
+            }
+        };
+        let time_s = field(self.time, "time")?;
+        let speed = field(self.speed, "speed")?;
+        if speed < 0.0 {
+            return Err(Error::Line {
+                line,
+                message: format!("speed {speed} is negative"),
+            });
+        }
+        let grade = match self.grade {
+            Some(i) => field(i, "grade")?,
+            None => 0.0,
+        };
+        Ok((time_s, speed * self.mps_per_unit, grade))
+    }
+}
+
+fn csv_error(e: csv::Error) -> Error {
+    let line = e.position().map_or(0, |p| p.line());
+    let message = match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => {
+            format!("has {len} fields, the header has {expected_len}")
+        }
+        _ => e.to_string(),
+    };
+    Error::Line { line, message }
+}
+
+/// The cycles that ship with pevsize (EPA schedules and EcoCAR sub-cycles).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum StandardCycle {
+    /// Full UDDS (1370 samples).
+    Udds,
+    /// Full HWFET (766 samples).
+    Hwfet,
+    /// Full US06 (601 samples).
+    Us06,
+    /// UDDS samples 1..=505 (EcoCAR city part).
+    Udds505,
+    /// US06 samples 0..=131 then 497..=600.
+    Us06City,
+    /// US06 samples 132..=496.
+    Us06Highway,
+}
+
+/// The EcoCAR 4-cycle: sub-cycles and their weights on per-distance quantities.
+pub const FOUR_CYCLE: [(StandardCycle, f64); 4] = [
+    (StandardCycle::Udds505, 0.29),
+    (StandardCycle::Hwfet, 0.12),
+    (StandardCycle::Us06City, 0.14),
+    (StandardCycle::Us06Highway, 0.45),
+];
+
+const UDDS_CSV: &str = include_str!("../cycles/udds.csv");
+const HWFET_CSV: &str = include_str!("../cycles/hwfet.csv");
+const US06_CSV: &str = include_str!("../cycles/us06.csv");
+
+impl StandardCycle {
+    /// Every standard cycle: the four sub-cycles first, then the full schedules.
+    pub const ALL: [StandardCycle; 6] = [
+        StandardCycle::Udds505,
+        StandardCycle::Hwfet,
+        StandardCycle::Us06City,
+        StandardCycle::Us06Highway,
+        StandardCycle::Udds,
+        StandardCycle::Us06,
+    ];
+
+    /// The name used in files, on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            StandardCycle::Udds => "udds",
+            StandardCycle::Hwfet => "hwfet",
+            StandardCycle::Us06 => "us06",
+            StandardCycle::Udds505 => "udds505",
+            StandardCycle::Us06City => "us06_city",
+            StandardCycle::Us06Highway => "us06_highway",
+        }
+    }
+
+    /// The cycle's samples (parsed once from the data embedded in the binary).
+    pub fn cycle(self) -> DriveCycle {
+        static PARSED: [OnceLock<DriveCycle>; 6] = [const { OnceLock::new() }; 6];
+        PARSED[self as usize].get_or_init(|| self.build()).clone()
+    }
+
+    fn build(self) -> DriveCycle {
+        let parse = |name: &str, text: &str| {
+            DriveCycle::from_csv_str(name, text).expect("embedded cycle data is valid")
+        };
+        let built = match self {
+            StandardCycle::Udds => Ok(parse("udds", UDDS_CSV)),
+            StandardCycle::Hwfet => Ok(parse("hwfet", HWFET_CSV)),
+            StandardCycle::Us06 => Ok(parse("us06", US06_CSV)),
+            StandardCycle::Udds505 => {
+                DriveCycle::splice(self.name(), &[(&parse("udds", UDDS_CSV), 1, 505)])
+            }
+            StandardCycle::Us06City => {
+                let us06 = parse("us06", US06_CSV);
+                DriveCycle::splice(self.name(), &[(&us06, 0, 131), (&us06, 497, 600)])
+            }
+            StandardCycle::Us06Highway => {
+                DriveCycle::splice(self.name(), &[(&parse("us06", US06_CSV), 132, 496)])
+            }
+        };
+        built.expect("embedded sub-cycle bounds are valid")
+    }
+}
+
+impl fmt::Display for StandardCycle {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for StandardCycle {
+    type Err = Error;
+
+    fn from_str(name: &str) -> Result<Self> {
+        StandardCycle::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| Error::UnknownCycle(name.to_string()))
+    }
+}
+
+/// A standard cycle by name, or else a cycle file at that path.
+pub fn load_cycle(name_or_path: &str) -> Result<DriveCycle> {
+    match name_or_path.parse::<StandardCycle>() {
+        Ok(standard) => Ok(standard.cycle()),
+        Err(unknown) => {
+            let path = Path::new(name_or_path);
+            if path.extension().is_some() || path.exists() {
+                DriveCycle::from_csv_path(path)
+            } else {
+                Err(unknown)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn standard_cycles_have_the_documented_sample_counts() {
+        let counts = [
+            (StandardCycle::Udds, 1370),
+            (StandardCycle::Hwfet, 766),
+            (StandardCycle::Us06, 601),
+            (StandardCycle::Udds505, 505),
+            (StandardCycle::Us06City, 236),
+            (StandardCycle::Us06Highway, 365),
+        ];
+        for (cycle, n) in counts {
+            let c = cycle.cycle();
+            assert_eq!(c.len(), n, "{cycle}");
+            assert_eq!(c.time_s()[0], 0.0, "{cycle} starts at 0");
+            assert_eq!(c.duration_s(), (n - 1) as f64, "{cycle} is re-timed at 1 s");
+        }
+    }
+
+    #[test]
+    fn four_cycle_weights_sum_to_one_and_match_city_highway_split() {
+        let total: f64 = FOUR_CYCLE.iter().map(|(_, w)| w).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+        let city = 0.43;
+        let highway = 0.57;
+        let expected = [city * 0.67, highway * 0.22, city * 0.33, highway * 0.78];
+        for ((_, w), e) in FOUR_CYCLE.iter().zip(expected) {
+            // The report rounds the products to two decimals and moves 0.005
+            // from hwfet to us06_highway so that they sum to one.
+            assert!((w - e).abs() < 0.006, "{w} vs {e}");
+        }
+    }
+
+    #[test]
+    fn us06_city_joins_both_ends_of_us06() {
+        let us06 = StandardCycle::Us06.cycle();
+        let city = StandardCycle::Us06City.cycle();
+        assert_eq!(city.speed_mps()[131], us06.speed_mps()[131]);
+        assert_eq!(city.speed_mps()[132], us06.speed_mps()[497]);
+        assert_eq!(city.time_s()[132], 132.0);
+    }
+
+    #[test]
+    fn reads_kph_and_mph_headers() {
+        let kph = DriveCycle::from_csv_str("k", "time_s,speed_kph\n0,0\n1,36\n").unwrap();
+        assert!((kph.speed_mps()[1] - 10.0).abs() < 1e-12);
+        let mph =
+            DriveCycle::from_csv_str("m", "time_s,speed_mph,grade\n0,0,0.01\n1,10,0.02\n").unwrap();
+        assert!((mph.speed_mps()[1] - 4.4704).abs() < 1e-12);
+        assert_eq!(mph.grade()[1], 0.02);
+    }
+
+    fn error_of(text: &str) -> String {
+        DriveCycle::from_csv_str("bad", text)
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn bad_rows_name_the_line_and_the_problem() {
+        assert_eq!(
+            error_of("time_s,speed_mps\n0,0\n1,-2\n"),
+            "line 3: speed -2 is negative"
+        );
+        assert_eq!(
+            error_of("time_s,speed_mps\n0,0\n2,1\n2,1\n"),
+            "line 4: time 2 s does not come after 2 s"
+        );
+        assert_eq!(
+            error_of("time_s,speed_mps\n0,0\n1,abc\n"),
+            "line 3: speed `abc` is not a number"
+        );
+        assert_eq!(
+            error_of("time_s,speed_mps\n0,0\n1,NaN\n"),
+            "line 3: speed is NaN"
+        );
+        assert!(error_of("time_s,velocity\n0,0\n").starts_with("line 1: unknown column `velocity`"));
+        assert_eq!(
+            error_of("time_s,speed_mps\n"),
+            "line 1: needs at least 2 data rows, found 0"
+        );
+        assert_eq!(
+            error_of("time_s,speed_mps\n0,0\n1,2,3\n"),
+            "line 3: has 3 fields, the header has 2"
+        );
+    }
+
+    #[test]
+    fn resampling_interpolates_and_keeps_the_end() {
+        let c = DriveCycle::from_csv_str("r", "time_s,speed_mps\n0,0\n1,2\n2,0\n").unwrap();
+        let fine = c.resampled(0.25).unwrap();
+        assert_eq!(fine.len(), 9);
+        assert!((fine.speed_mps()[2] - 1.0).abs() < 1e-12);
+        assert_eq!(*fine.time_s().last().unwrap(), 2.0);
+        assert!(c.resampled(2.0).is_err());
+        assert_eq!(c.resampled(1.0).unwrap(), c);
+    }
+}

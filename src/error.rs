@@ -1,0 +1,125 @@
+//! The library's error type.
+//!
+//! Errors are built only while loading and validating inputs, never inside a
+//! per-step loop: a step that cannot be served is a counted condition (trace
+//! miss), not an error.
+
+use std::path::PathBuf;
+
+/// Result alias for the library.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong while loading inputs or building a vehicle.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating-system error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An error inside a named input file (a cycle CSV or vehicle TOML).
+    #[error("{file}")]
+    InFile {
+        /// The file, as the user named it.
+        file: String,
+        /// What is wrong in it.
+        #[source]
+        source: Box<Error>,
+    },
+    /// A malformed line of a cycle file (1-based line number).
+    #[error("line {line}: {message}")]
+    Line {
+        /// 1-based line number in the file.
+        line: u64,
+        /// What is wrong.
+        message: String,
+    },
+    /// A TOML syntax or type error (1-based line and column).
+    #[error("line {line}, column {column}: {message}")]
+    Toml {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based column number.
+        column: usize,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value that is out of its valid range or inconsistent with others.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// Dotted path of the offending field (`glider.mass_kg`).
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A drive cycle that is not valid as a whole (too short, not increasing).
+    #[error("cycle `{name}`: {message}")]
+    Cycle {
+        /// Cycle name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A cycle name that is neither a standard cycle nor a readable file.
+    #[error("unknown cycle `{0}` (standard cycles: udds, hwfet, us06, udds505, us06_city, us06_highway; or a path to a .csv file)")]
+    UnknownCycle(String),
+}
+
+impl Error {
+    /// An [`Error::Invalid`] for `field`.
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Invalid {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// Wraps this error as occurring in `file`.
+    pub fn in_file(self, file: impl Into<String>) -> Self {
+        Error::InFile {
+            file: file.into(),
+            source: Box::new(self),
+        }
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub fn require_positive(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("must be a positive number, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("must be zero or positive, got {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` lies in the half-open range `[low, high)`.
+pub fn require_in_range(field: &str, value: f64, low: f64, high: f64) -> Result<()> {
+    if value.is_finite() && value >= low && value < high {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("must be at least {low} and below {high}, got {value}"),
+        ))
+    }
+}

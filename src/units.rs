@@ -1,0 +1,50 @@
+//! Unit conversion constants.
+//!
+//! Everything inside the crate is SI (m, s, kg, N, W, J, rad/s, Pa, m³; A, V and
+//! Ah only at the battery interface). Conversions to km/h, mph, rpm, L, gal,
+//! kWh and Wh/km happen only at the edges (file parsing, reports). Every `f64`
+//! whose unit is not SI-obvious carries its unit in its name (`speed_mps`,
+//! `energy_wh_per_km`, `displacement_m3`).
+
+/// Metres per second in one mile per hour (exact).
+pub const MPS_PER_MPH: f64 = 0.44704;
+/// Metres per second in one kilometre per hour.
+pub const MPS_PER_KPH: f64 = 1.0 / 3.6;
+/// Metres in one statute mile (exact).
+pub const M_PER_MILE: f64 = 1609.344;
+/// Litres in one US gallon (exact).
+pub const L_PER_US_GALLON: f64 = 3.785411784;
+/// Energy of one gallon of gasoline equivalent, kWh (EPA MPGe convention).
+pub const KWH_PER_GGE: f64 = 33.7;
+/// Joules in one watt-hour.
+pub const J_PER_WH: f64 = 3600.0;
+/// Joules in one kilowatt-hour.
+pub const J_PER_KWH: f64 = 3.6e6;
+/// Pascals in one bar.
+pub const PA_PER_BAR: f64 = 1.0e5;
+/// Cubic metres in one litre.
+pub const M3_PER_L: f64 = 1.0e-3;
+/// Rad/s in one revolution per minute.
+pub const RADPS_PER_RPM: f64 = std::f64::consts::PI / 30.0;
+/// Coulombs in one ampere-hour.
+pub const C_PER_AH: f64 = 3600.0;
+
+/// Converts an energy in joules over a distance in metres to Wh/km.
+pub fn wh_per_km(energy_j: f64, distance_m: f64) -> f64 {
+    (energy_j / J_PER_WH) / (distance_m / 1000.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixty_mph_in_mps() {
+        assert!((60.0 * MPS_PER_MPH - 26.8224).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wh_per_km_of_one_kwh_over_ten_km() {
+        assert!((wh_per_km(J_PER_KWH, 10_000.0) - 100.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,60 @@
+//! Helpers shared by the integration tests.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Asserts `actual` is within `rel` relative tolerance of `expected`.
+#[track_caller]
+pub fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
+    let err = ((actual - expected) / expected).abs();
+    assert!(
+        err <= rel || (expected == 0.0 && actual.abs() <= rel),
+        "{what}: got {actual}, expected {expected} (relative error {err:.2e} > {rel:.0e})"
+    );
+}
+
+/// The repository root (where `vehicles/` and `cycles/` live).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A shipped vehicle file.
+pub fn vehicle(name: &str) -> PathBuf {
+    root().join("vehicles").join(name)
+}
+
+/// Runs the built `pevsize` binary with `args` in `dir`.
+pub fn pevsize(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pevsize"))
+        .args(args)
+        .current_dir(dir)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("pevsize runs")
+}
+
+/// Runs `pevsize` and parses its stdout as JSON, asserting success.
+pub fn pevsize_json(args: &[&str]) -> serde_json::Value {
+    let out = pevsize(&std::env::temp_dir(), args);
+    assert!(
+        out.status.success(),
+        "pevsize {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+/// Runs `pevsize` expecting failure; returns stderr and asserts the one-line
+/// error format and exit code 2.
+pub fn pevsize_error(dir: &Path, args: &[&str]) -> String {
+    let out = pevsize(dir, args);
+    assert_eq!(out.status.code(), Some(2), "pevsize {args:?} should exit 2");
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(stderr.starts_with("pevsize: "), "{stderr}");
+    assert_eq!(
+        stderr.lines().count(),
+        1,
+        "one line, no backtrace: {stderr}"
+    );
+    stderr
+}

@@ -1,0 +1,179 @@
+//! Bad cycle and vehicle files: one-line errors naming file, line or key and
+//! the problem.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use crate::common::pevsize_error;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    fs::write(&path, text).unwrap();
+    path
+}
+
+const GLIDER: &str = "[glider]\nmass_kg = 1500.0\ngvwr_kg = 2000.0\ncda_m2 = 0.75\ncrr = 0.009\nwheel_radius_m = 0.348\n";
+
+fn cycle_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "bad.csv", text);
+    pevsize_error(dir.path(), &["cycles", "bad.csv"])
+}
+
+#[test]
+fn cycle_file_errors_name_file_line_and_problem() {
+    let cases = [
+        (
+            "time_s,speed_mps\n",
+            "bad.csv: line 1: needs at least 2 data rows, found 0",
+        ),
+        (
+            "time_s,speed_mps\n0,0\n1,2\n1,3\n",
+            "bad.csv: line 4: time 1 s does not come after 1 s",
+        ),
+        (
+            "time_s,speed_mps\n0,0\n1,-3\n",
+            "bad.csv: line 3: speed -3 is negative",
+        ),
+        (
+            "time_s,speed_mps\n0,0\n1,inf\n",
+            "bad.csv: line 3: speed is inf",
+        ),
+        (
+            "time_s,speed_mps\n0,0\n1,fast\n",
+            "bad.csv: line 3: speed `fast` is not a number",
+        ),
+        (
+            "time_s,speed_kmh\n0,0\n1,3\n",
+            "bad.csv: line 1: unknown column `speed_kmh`",
+        ),
+        (
+            "time_s,grade\n0,0\n1,0\n",
+            "bad.csv: line 1: header has no speed_mps, speed_kph or speed_mph column",
+        ),
+    ];
+    for (text, expected) in cases {
+        let err = cycle_error(text);
+        assert!(
+            err.starts_with(&format!("pevsize: {expected}")),
+            "{err:?} should start with {expected:?}"
+        );
+    }
+}
+
+#[test]
+fn a_missing_cycle_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = pevsize_error(dir.path(), &["cycles", "nope.csv"]);
+    assert!(err.starts_with("pevsize: nope.csv: No such file"), "{err}");
+    let err = pevsize_error(dir.path(), &["cycles", "udds600"]);
+    assert!(err.contains("unknown cycle `udds600`"), "{err}");
+}
+
+#[test]
+fn a_user_cycle_file_in_mph_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "mine.csv",
+        "# my test\ntime_s,speed_mph,grade\n0,0,0\n1,10,0.01\n2,0,0\n",
+    );
+    let out = crate::common::pevsize(dir.path(), &["cycles", "mine.csv", "--format", "json"]);
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    crate::common::assert_rel(
+        "distance",
+        json["mine"]["distance_km"].as_f64().unwrap(),
+        0.0044704,
+        1e-12,
+    );
+}
+
+fn vehicle_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "car.toml", text);
+    pevsize_error(dir.path(), &["wheels", "car.toml"])
+}
+
+#[test]
+fn vehicle_file_errors_name_file_key_and_problem() {
+    let cases = [
+        (
+            GLIDER.replace("1500.0", "-1500.0"),
+            "car.toml: glider.mass_kg: must be a positive number, got -1500",
+        ),
+        (
+            GLIDER.replace("0.009", "1.2"),
+            "car.toml: glider.crr: must be at least 0 and below 1, got 1.2",
+        ),
+        (
+            GLIDER.replace("0.75", "0.0"),
+            "car.toml: glider.cda_m2: must be a positive number, got 0",
+        ),
+        (
+            format!("{GLIDER}wheelbase_m = 2.6\n"),
+            "car.toml: glider.wheelbase_m: unknown field `wheelbase_m`",
+        ),
+        (
+            format!("{GLIDER}[simulation]\nscheme = \"forward\"\n"),
+            "car.toml: simulation.scheme: unknown variant `forward`",
+        ),
+        (
+            format!("{GLIDER}[simulation]\ndt_s = -1.0\n"),
+            "car.toml: simulation.dt_s: must be a positive number, got -1",
+        ),
+        (
+            format!("{GLIDER}[engines]\n"),
+            "car.toml: engines: unknown field `engines`",
+        ),
+        (
+            GLIDER.replace("wheel_radius_m = 0.348\n", ""),
+            "car.toml: glider: missing field `wheel_radius_m`",
+        ),
+        (
+            GLIDER.replace("= 0.009", "= \"low\""),
+            "car.toml: glider.crr: invalid type: string \"low\", expected f64",
+        ),
+        (
+            GLIDER.replace("crr = 0.009", "crr = = 0.009"),
+            "car.toml: line 5, column 7:",
+        ),
+    ];
+    for (text, expected) in cases {
+        let err = vehicle_error(&text);
+        assert!(
+            err.starts_with(&format!("pevsize: {expected}")),
+            "{err:?} should start with {expected:?}"
+        );
+    }
+}
+
+#[test]
+fn extends_merges_key_by_key_and_rejects_cycles() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "base.toml", GLIDER);
+    write(
+        dir.path(),
+        "heavy.toml",
+        "extends = \"base.toml\"\n[glider]\nmass_kg = 1800.0\n",
+    );
+    let out = crate::common::pevsize(dir.path(), &["wheels", "heavy.toml", "--format", "json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    write(dir.path(), "a.toml", "extends = \"b.toml\"\n");
+    write(dir.path(), "b.toml", "extends = \"a.toml\"\n");
+    let err = pevsize_error(dir.path(), &["wheels", "a.toml"]);
+    assert!(
+        err.contains("extends: files extend each other in a cycle"),
+        "{err}"
+    );
+    write(dir.path(), "orphan.toml", "extends = \"missing.toml\"\n");
+    let err = pevsize_error(dir.path(), &["wheels", "orphan.toml"]);
+    assert!(
+        err.starts_with("pevsize: orphan.toml: extends: cannot read base file"),
+        "{err}"
+    );
+}

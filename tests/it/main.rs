@@ -1,0 +1,8 @@
+//! Integration tests: golden values from MODEL.md, invariants, and the CLI
+//! run on the shipped files.
+
+mod cli;
+mod common;
+mod files;
+mod kinematics_props;
+mod wheels_golden;

@@ -26,6 +26,8 @@ pub mod config;
 pub mod cycle;
 pub mod error;
 pub mod kinematics;
+pub mod metrics;
+pub mod powertrain;
 pub mod report;
 pub mod sim;
 pub mod units;

@@ -1,21 +1,27 @@
 //! A whole vehicle: glider, powertrain, fuel, requirements and simulation
-//! settings, built from a validated vehicle file.
+//! settings, built from a validated vehicle file (MODEL.md §8 for masses).
 
 use std::path::Path;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
+use crate::components::engine::{Engine, EngineSpec};
+use crate::components::transmission::{Shift, Transmission, TransmissionSpec};
 use crate::components::{CycleForces, Glider};
 use crate::config;
-use crate::error::{require_positive, Error, Result};
+use crate::error::{require_non_negative, require_positive, Error, Result};
 use crate::kinematics::Scheme;
+use crate::metrics::{Fuel, Requirements};
+use crate::powertrain::{Conventional, ConventionalControl, Powertrain};
+use crate::sim::performance::PerformanceTest;
 use crate::sim::wheels::{RequirementPowers, WheelEnergy, WheelsReport};
 use crate::sim::PreparedCycle;
+use crate::units::{MPS_PER_MPH, RADPS_PER_RPM};
 
 /// The built-in EcoCAR glider file (also shipped as `vehicles/glider.toml`).
 pub const ECOCAR_GLIDER_TOML: &str = include_str!("../vehicles/glider.toml");
 
-/// `[simulation]`: how cycles are discretised and run.
+/// `[simulation]`: how cycles are discretised and the powertrain is run.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Simulation {
@@ -23,6 +29,16 @@ pub struct Simulation {
     pub scheme: Scheme,
     /// Simulation step, s; finer than the cycle's step resamples it.
     pub dt_s: f64,
+    /// Gear-choice strategy over cycles.
+    pub shift: Shift,
+    /// Fuel the idling engine at standstill (and accessories while braking).
+    pub idle_fuel: bool,
+    /// Cut fuel while braking.
+    pub fuel_cutoff: bool,
+    /// Drivability floor in gears above first, rpm.
+    pub min_rpm_in_gear_rpm: f64,
+    /// Euler step of the wide-open-throttle runs, s.
+    pub wot_dt_s: f64,
 }
 
 impl Default for Simulation {
@@ -30,13 +46,20 @@ impl Default for Simulation {
         Simulation {
             scheme: Scheme::Midpoint,
             dt_s: 1.0,
+            shift: Shift::Economy,
+            idle_fuel: true,
+            fuel_cutoff: true,
+            min_rpm_in_gear_rpm: 1200.0,
+            wot_dt_s: 0.01,
         }
     }
 }
 
 impl Simulation {
     fn validate(&self) -> Result<()> {
-        require_positive("simulation.dt_s", self.dt_s)
+        require_positive("simulation.dt_s", self.dt_s)?;
+        require_positive("simulation.wot_dt_s", self.wot_dt_s)?;
+        require_non_negative("simulation.min_rpm_in_gear_rpm", self.min_rpm_in_gear_rpm)
     }
 }
 
@@ -45,11 +68,41 @@ impl Simulation {
 #[serde(deny_unknown_fields)]
 struct VehicleSpec {
     name: Option<String>,
-    #[serde(default)]
     description: Option<String>,
     glider: Glider,
     #[serde(default)]
     simulation: Simulation,
+    engine: Option<EngineSpec>,
+    transmission: Option<TransmissionSpec>,
+    fuel: Option<Fuel>,
+    #[serde(default)]
+    requirements: Requirements,
+    /// Declared extra mass, kg.
+    #[serde(default)]
+    extra_mass_kg: f64,
+    /// Read by the sweep, not by the vehicle.
+    #[allow(dead_code)]
+    sweep: Option<toml::Value>,
+}
+
+/// Mass breakdown (MODEL.md §8), kg; absent components are `None`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct MassBreakdown {
+    /// Test mass: the sum of everything below.
+    pub test: f64,
+    /// Glider incl. two occupants.
+    pub glider: f64,
+    /// Engine.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub engine: Option<f64>,
+    /// Transmission.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transmission: Option<f64>,
+    /// Full fuel tank (when counted in the test mass).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fuel: Option<f64>,
+    /// Declared extra mass.
+    pub extra: f64,
 }
 
 /// A validated vehicle.
@@ -63,6 +116,14 @@ pub struct Vehicle {
     pub glider: Glider,
     /// Simulation settings.
     pub simulation: Simulation,
+    /// The powertrain.
+    pub powertrain: Powertrain,
+    /// Fuel and tank.
+    pub fuel: Fuel,
+    /// Requirement targets.
+    pub requirements: Requirements,
+    /// Mass breakdown.
+    pub mass: MassBreakdown,
 }
 
 impl Vehicle {
@@ -81,11 +142,21 @@ impl Vehicle {
         let spec: VehicleSpec = config::from_table(table)?;
         spec.glider.validate()?;
         spec.simulation.validate()?;
+        spec.requirements.validate()?;
+        require_non_negative("extra_mass_kg", spec.extra_mass_kg)?;
+        let fuel = spec.fuel.clone().unwrap_or_default();
+        fuel.validate()?;
+        let powertrain = build_powertrain(&spec)?;
+        let mass = mass_breakdown(&spec, &powertrain, &fuel);
         Ok(Vehicle {
             name: spec.name.unwrap_or_else(|| default_name.to_string()),
             description: spec.description,
             glider: spec.glider,
             simulation: spec.simulation,
+            powertrain,
+            fuel,
+            requirements: spec.requirements,
+            mass,
         })
     }
 
@@ -97,13 +168,35 @@ impl Vehicle {
 
     /// Test mass (MODEL.md §8), kg.
     pub fn test_mass_kg(&self) -> f64 {
-        self.glider.mass_kg
+        self.mass.test
+    }
+
+    /// Warnings about the vehicle as built (test mass above GVWR).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        if self.mass.test > self.glider.gvwr_kg {
+            warnings.push(format!(
+                "test mass {:.1} kg exceeds the GVWR of {:.1} kg",
+                self.mass.test, self.glider.gvwr_kg
+            ));
+        }
+        warnings
     }
 
     /// Overrides the discretisation scheme.
     pub fn with_scheme(mut self, scheme: Scheme) -> Self {
         self.simulation.scheme = scheme;
         self
+    }
+
+    /// Settings of the wide-open-throttle tests.
+    pub fn performance_test(&self) -> PerformanceTest {
+        PerformanceTest {
+            dt_s: self.simulation.wot_dt_s,
+            grade_speed_mps: self.requirements.sustained_grade_speed_mph * MPS_PER_MPH,
+            sustained_duration_s: self.requirements.sustained_grade_duration_min * 60.0,
+            ..PerformanceTest::default()
+        }
     }
 
     /// The 4-cycle prepared with this vehicle's scheme and step.
@@ -133,6 +226,57 @@ impl Vehicle {
             cycles,
         })
     }
+}
+
+fn build_powertrain(spec: &VehicleSpec) -> Result<Powertrain> {
+    match (&spec.engine, &spec.transmission) {
+        (None, None) => Ok(Powertrain::Glider),
+        (Some(engine_spec), Some(transmission_spec)) => {
+            let engine = engine_spec.build()?;
+            let gearbox = transmission_spec.build()?;
+            require_non_negative("engine.accessory_w", engine_spec.accessory_w)?;
+            Ok(Powertrain::Conventional(Box::new(Conventional {
+                launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
+                engine,
+                gearbox,
+                accessory_w: engine_spec.accessory_w,
+                control: ConventionalControl {
+                    shift: spec.simulation.shift,
+                    idle_fuel: spec.simulation.idle_fuel,
+                    fuel_cutoff: spec.simulation.fuel_cutoff,
+                    min_in_gear_radps: spec.simulation.min_rpm_in_gear_rpm * RADPS_PER_RPM,
+                },
+            })))
+        }
+        (Some(_), None) => Err(Error::invalid(
+            "transmission",
+            "an engine needs a [transmission] table",
+        )),
+        (None, Some(_)) => Err(Error::invalid(
+            "engine",
+            "a [transmission] needs an [engine] (or a motor)",
+        )),
+    }
+}
+
+fn mass_breakdown(spec: &VehicleSpec, powertrain: &Powertrain, fuel: &Fuel) -> MassBreakdown {
+    let mut mass = MassBreakdown {
+        glider: spec.glider.mass_kg,
+        extra: spec.extra_mass_kg,
+        ..MassBreakdown::default()
+    };
+    if let Powertrain::Conventional(c) = powertrain {
+        mass.engine = Some(c.engine.mass_kg());
+        mass.transmission = Some(c.gearbox.mass_kg());
+        mass.fuel = fuel.fuel_in_test_mass.then(|| fuel.tank_mass_kg());
+    }
+    mass.test = mass.glider
+        + mass.extra
+        + [mass.engine, mass.transmission, mass.fuel]
+            .iter()
+            .flatten()
+            .sum::<f64>();
+    mass
 }
 
 impl std::str::FromStr for Vehicle {

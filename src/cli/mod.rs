@@ -3,7 +3,9 @@
 //! stdout exits 0.
 
 mod cycles;
+mod map;
 mod output;
+mod simulate;
 mod wheels;
 
 use std::io::{self, Write};
@@ -29,6 +31,10 @@ enum Command {
     Cycles(cycles::CyclesArgs),
     /// The glider's "at the wheels" energy table over the 4-cycle (MODEL.md §4).
     Wheels(wheels::WheelsArgs),
+    /// A vehicle's masses, performance, cycle energy and requirements.
+    Simulate(simulate::SimulateArgs),
+    /// A machine's efficiency map and full-load curve as CSV.
+    Map(map::MapArgs),
 }
 
 /// Runs the CLI and maps the outcome to an exit code.
@@ -37,6 +43,8 @@ pub fn main() -> ExitCode {
     let result = match args.command {
         Command::Cycles(a) => cycles::run(&a),
         Command::Wheels(a) => wheels::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Map(a) => map::run(&a),
     }
     .and_then(|text| write_stdout(&text));
     match result {

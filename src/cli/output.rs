@@ -60,3 +60,16 @@ pub fn fixed(value: f64, decimals: usize) -> String {
 pub fn exact(value: f64) -> String {
     value.to_string()
 }
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a
+/// rename, so that no half-written file is ever left at `path`.
+pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let mut temp = tempfile::NamedTempFile::new_in(dir)?;
+    std::io::Write::write_all(&mut temp, bytes)?;
+    temp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}

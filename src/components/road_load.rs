@@ -26,7 +26,7 @@ impl ForceTerms {
     /// The force at test mass `mass_kg`, N.
     #[inline]
     pub fn force_n(&self, mass_kg: f64) -> f64 {
-        mass_kg.mul_add(self.per_kg_n, self.fixed_n)
+        mass_kg * self.per_kg_n + self.fixed_n
     }
 }
 
@@ -42,8 +42,18 @@ pub trait RoadLoad {
         terms.force_n(mass_kg)
     }
 
-    /// Steady-state (non-inertial) force terms at a speed and grade.
+    /// Steady-state (non-inertial) force terms at a speed and grade, rolling
+    /// resistance only while `speed_mps` > 0.
     fn steady_terms(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> ForceTerms;
+
+    /// Steady-state force terms of a rolling vehicle (rolling resistance even
+    /// at `speed_mps` = 0, as in a launch from rest).
+    fn moving_terms(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> ForceTerms;
+
+    /// The largest grade (rise/run) that `tractive_force_n` holds at steady
+    /// `speed_mps` and test mass `mass_kg`; negative when it cannot hold the
+    /// flat.
+    fn gradeability(&self, mass_kg: f64, speed_mps: f64, tractive_force_n: f64) -> f64;
 
     /// The affine force terms of a cycle step, inertia included.
     fn step_terms(&self, step: &Step) -> ForceTerms {
@@ -85,6 +95,17 @@ pub struct Glider {
     pub rotating_mass_factor: f64,
 }
 
+impl Glider {
+    /// Force terms with a gravity factor `slope` = C_rr·cos θ + sin θ.
+    #[inline]
+    fn terms(&self, speed_mps: f64, slope: f64) -> ForceTerms {
+        ForceTerms {
+            per_kg_n: self.gravity_mps2 * slope,
+            fixed_n: 0.5 * self.air_density_kg_per_m3 * self.cda_m2 * speed_mps * speed_mps,
+        }
+    }
+}
+
 fn default_air_density_kg_per_m3() -> f64 {
     Glider::DEFAULT_AIR_DENSITY_KG_PER_M3
 }
@@ -124,10 +145,21 @@ impl RoadLoad for Glider {
         } else {
             0.0
         };
-        ForceTerms {
-            per_kg_n: self.gravity_mps2 * (rolling + sin_grade),
-            fixed_n: 0.5 * self.air_density_kg_per_m3 * self.cda_m2 * speed_mps * speed_mps,
-        }
+        self.terms(speed_mps, rolling + sin_grade)
+    }
+
+    fn moving_terms(&self, speed_mps: f64, sin_grade: f64, cos_grade: f64) -> ForceTerms {
+        self.terms(speed_mps, self.crr * cos_grade + sin_grade)
+    }
+
+    /// Closed form: C_rr·cos θ + sin θ = A with A = (F − ½ρC_dA·V²)/(m·g)
+    /// gives θ = asin(A/√(1+C_rr²)) − atan(C_rr).
+    fn gradeability(&self, mass_kg: f64, speed_mps: f64, tractive_force_n: f64) -> f64 {
+        let aero_n = self.terms(speed_mps, 0.0).fixed_n;
+        let a = (tractive_force_n - aero_n) / (mass_kg * self.gravity_mps2);
+        let norm = (1.0 + self.crr * self.crr).sqrt();
+        let angle = (a / norm).clamp(-1.0, 1.0).asin() - self.crr.atan();
+        angle.tan()
     }
 
     fn gvwr_kg(&self) -> f64 {
@@ -204,6 +236,17 @@ mod tests {
             + 1500.0 * 9.81 * (0.009 * angle.cos() + angle.sin())
             + 0.5 * 1.26 * 0.75 * 400.0;
         assert!((g.step_terms(&step).force_n(1500.0) - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn gradeability_inverts_the_grade_force() {
+        let g = ecocar();
+        let grade: f64 = 0.12;
+        let angle = grade.atan();
+        let force = g
+            .moving_terms(20.0, angle.sin(), angle.cos())
+            .force_n(1700.0);
+        assert!((g.gradeability(1700.0, 20.0, force) - grade).abs() < 1e-12);
     }
 
     #[test]

@@ -14,3 +14,14 @@ pub fn named_map<S: Serializer, T: Serialize>(
     }
     map.end()
 }
+
+/// Serialises optional `(name, value)` pairs as an ordered map, or null.
+pub fn named_map_opt<S: Serializer, T: Serialize>(
+    pairs: &Option<Vec<(String, T)>>,
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    match pairs {
+        Some(pairs) => named_map(pairs, serializer),
+        None => serializer.serialize_none(),
+    }
+}

@@ -1,6 +1,10 @@
 //! Simulation: cycles prepared once per scheme and step, the glider analysis,
 //! and (with powertrains) cycle energy and wide-open-throttle performance.
 
+pub mod evaluate;
+pub mod map;
+pub mod performance;
+pub mod trace;
 pub mod wheels;
 
 use std::sync::Arc;

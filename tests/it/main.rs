@@ -3,6 +3,7 @@
 
 mod cli;
 mod common;
+mod conventional;
 mod files;
 mod kinematics_props;
 mod wheels_golden;

@@ -1,0 +1,78 @@
+//! Cost of one design point: the cycle loop per step (4-cycle) and a whole
+//! evaluation (4-cycle energy + wide-open-throttle performance), with the
+//! glider-only wheel analysis as the baseline of the same run.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use pevsize::components::CycleForces;
+use pevsize::powertrain::Powertrain;
+use pevsize::sim::wheels::WheelSums;
+use pevsize::Vehicle;
+
+fn load(name: &str) -> Vehicle {
+    Vehicle::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("vehicles")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn prepared(vehicle: &Vehicle) -> Vec<CycleForces> {
+    vehicle
+        .four_cycle()
+        .unwrap()
+        .into_iter()
+        .map(|c| CycleForces::new(c.kinematics, &vehicle.glider))
+        .collect()
+}
+
+fn design_point(c: &mut Criterion) {
+    let hrv = load("hrv.toml");
+    let forces = prepared(&hrv);
+    let steps: usize = forces.iter().map(|f| f.terms().len()).sum();
+    let mass = hrv.test_mass_kg();
+    let r_w = hrv.glider.wheel_radius_m;
+    let Powertrain::Conventional(conventional) = &hrv.powertrain else {
+        unreachable!()
+    };
+
+    let mut per_step = c.benchmark_group("per_step");
+    per_step.throughput(Throughput::Elements(steps as u64));
+    per_step.bench_function("glider_wheels", |b| {
+        b.iter(|| {
+            forces
+                .iter()
+                .map(|f| WheelSums::of_cycle(f, black_box(mass)).propulsion_j)
+                .sum::<f64>()
+        })
+    });
+    per_step.bench_function("conventional_hrv", |b| {
+        b.iter(|| {
+            forces
+                .iter()
+                .map(|f| {
+                    conventional
+                        .run_cycle(f, black_box(mass), r_w, |_, _, _| {})
+                        .fuel_j
+                })
+                .sum::<f64>()
+        })
+    });
+    per_step.finish();
+
+    let cycles = hrv.four_cycle().unwrap();
+    let mut whole = c.benchmark_group("design_point");
+    whole.bench_function("conventional_hrv_performance", |b| {
+        b.iter(|| black_box(&hrv).performance())
+    });
+    whole.bench_function("conventional_hrv_evaluate", |b| {
+        b.iter(|| black_box(&hrv).evaluate_on(&cycles).unwrap())
+    });
+    whole.finish();
+}
+
+criterion_group!(benches, design_point);
+criterion_main!(benches);

@@ -1,0 +1,70 @@
+//! `pevsize map`: the engine's (or motor's) efficiency map and full-load
+//! curve as CSV.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+
+use super::output::csv_text;
+use pevsize::powertrain::Powertrain;
+use pevsize::sim::map::{efficiency_map, MapPoint};
+use pevsize::Vehicle;
+
+/// Arguments of `pevsize map`.
+#[derive(Debug, clap::Args)]
+pub struct MapArgs {
+    /// Vehicle file (TOML).
+    vehicle: PathBuf,
+    /// Write the CSV here instead of standard output.
+    #[arg(long, value_name = "map.csv")]
+    out: Option<PathBuf>,
+    /// Number of speeds in the grid (plus the peak speeds).
+    #[arg(long, default_value_t = 60)]
+    speeds: usize,
+    /// Number of torque levels per speed, the last at full load.
+    #[arg(long, default_value_t = 40)]
+    torques: usize,
+}
+
+const HEADER: [&str; 6] = [
+    "speed_rpm",
+    "torque_nm",
+    "shaft_power_kw",
+    "input_power_kw",
+    "efficiency",
+    "full_load",
+];
+
+fn rows(points: &[MapPoint]) -> Vec<Vec<String>> {
+    points
+        .iter()
+        .map(|p| {
+            vec![
+                p.speed_rpm.to_string(),
+                p.torque_nm.to_string(),
+                p.shaft_power_kw.to_string(),
+                p.input_power_kw.to_string(),
+                p.efficiency.to_string(),
+                p.full_load.to_string(),
+            ]
+        })
+        .collect()
+}
+
+/// Builds the map and prints it or writes it to `--out`.
+pub fn run(args: &MapArgs) -> anyhow::Result<String> {
+    let vehicle = Vehicle::from_file(&args.vehicle)?;
+    let points = match &vehicle.powertrain {
+        Powertrain::Conventional(c) => efficiency_map(&c.engine, args.speeds, args.torques),
+        _ => bail!("{}: has no engine or motor to map", args.vehicle.display()),
+    };
+    let text = csv_text(&HEADER, &rows(&points))?;
+    match &args.out {
+        None => Ok(text),
+        Some(path) => {
+            super::output::write_atomically(path, text.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Ok(String::new())
+        }
+    }
+}

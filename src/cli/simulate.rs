@@ -1,0 +1,204 @@
+//! `pevsize simulate`: mass breakdown, performance, per-cycle and weighted
+//! energy and requirements of one vehicle; optionally a per-step trace.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use super::output::{csv_text, fixed, json_text, text_table, Format};
+use pevsize::cycle::load_cycle;
+use pevsize::sim::evaluate::VehicleReport;
+use pevsize::sim::PreparedCycle;
+use pevsize::Vehicle;
+
+/// Arguments of `pevsize simulate`.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// Vehicle file (TOML).
+    vehicle: PathBuf,
+    /// Simulate this cycle (standard name or CSV file) instead of the 4-cycle.
+    #[arg(long)]
+    cycle: Option<String>,
+    /// Write the per-step trace of the cycle (--cycle, default udds505) here.
+    #[arg(long, value_name = "OUT.csv")]
+    trace: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t)]
+    format: Format,
+}
+
+/// Runs the simulation and renders it.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
+    let vehicle = Vehicle::from_file(&args.vehicle)?;
+    let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
+    let single = match &args.cycle {
+        Some(name) => Some(PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?),
+        None => None,
+    };
+    let report = match &single {
+        Some(cycle) => vehicle.evaluate_on(std::slice::from_ref(cycle))?,
+        None => vehicle.evaluate()?,
+    };
+    if let Some(path) = &args.trace {
+        let cycle = match single {
+            Some(cycle) => cycle,
+            None => PreparedCycle::standard(pevsize::StandardCycle::Udds505, scheme, dt_s)?,
+        };
+        write_trace(&vehicle, &cycle, path)?;
+    }
+    for warning in &report.warnings {
+        eprintln!("pevsize: warning: {warning}");
+    }
+    match args.format {
+        Format::Json => json_text(&report),
+        Format::Csv => csv_text(
+            &["quantity", "value"],
+            &flat_rows(&serde_json::to_value(&report)?),
+        ),
+        Format::Table => Ok(table(&report)),
+    }
+}
+
+fn write_trace(vehicle: &Vehicle, cycle: &PreparedCycle, path: &Path) -> anyhow::Result<()> {
+    let mut rows = Vec::new();
+    vehicle.trace(cycle, |row| rows.push(row));
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    for row in &rows {
+        writer.serialize(row)?;
+    }
+    let bytes = writer.into_inner().context("trace CSV")?;
+    super::output::write_atomically(path, &bytes)
+        .with_context(|| format!("cannot write trace {}", path.display()))
+}
+
+/// Flattens a JSON value into (dotted path, value) rows.
+fn flat_rows(value: &serde_json::Value) -> Vec<Vec<String>> {
+    fn walk(prefix: &str, value: &serde_json::Value, rows: &mut Vec<Vec<String>>) {
+        let join = |key: &str| {
+            if prefix.is_empty() {
+                key.to_string()
+            } else {
+                format!("{prefix}.{key}")
+            }
+        };
+        match value {
+            serde_json::Value::Object(map) => map.iter().for_each(|(k, v)| walk(&join(k), v, rows)),
+            serde_json::Value::Array(items) => items
+                .iter()
+                .enumerate()
+                .for_each(|(i, v)| walk(&join(&i.to_string()), v, rows)),
+            serde_json::Value::Null => rows.push(vec![prefix.to_string(), String::new()]),
+            serde_json::Value::String(s) => rows.push(vec![prefix.to_string(), s.clone()]),
+            other => rows.push(vec![prefix.to_string(), other.to_string()]),
+        }
+    }
+    let mut rows = Vec::new();
+    walk("", value, &mut rows);
+    rows
+}
+
+fn opt(value: Option<f64>, decimals: usize) -> String {
+    value.map_or_else(|| "not reached".into(), |v| fixed(v, decimals))
+}
+
+fn table(report: &VehicleReport) -> String {
+    let mut text = format!("{} — scheme {}\n\n", report.vehicle, report.scheme);
+    let mass = serde_json::to_value(report.mass_kg).unwrap_or_default();
+    let mass_rows: Vec<Vec<String>> = mass
+        .as_object()
+        .into_iter()
+        .flatten()
+        .map(|(k, v)| {
+            vec![
+                k.clone(),
+                v.as_f64().map_or_else(String::new, |x| fixed(x, 1)),
+            ]
+        })
+        .collect();
+    text.push_str(&text_table(&["mass", "kg"], &mass_rows));
+    let p = &report.performance;
+    let perf_rows = vec![
+        vec!["0-60 mph s".into(), opt(p.accel_0_60_mph_s, 2)],
+        vec!["0-100 km/h s".into(), opt(p.accel_0_100_kph_s, 2)],
+        vec!["50-70 mph s".into(), opt(p.passing_50_70_mph_s, 2)],
+        vec!["top speed km/h".into(), fixed(p.top_speed_kph, 1)],
+        vec![
+            "gradeability at 60 mph %".into(),
+            fixed(p.gradeability_60mph_pct, 2),
+        ],
+        vec![
+            "sustained grade at GVWR %".into(),
+            fixed(p.sustained_grade_gvwr_pct, 2),
+        ],
+    ];
+    text.push('\n');
+    text.push_str(&text_table(&["performance", ""], &perf_rows));
+    text.push('\n');
+    text.push_str(&cycle_table(report));
+    if let Some(requirements) = &report.requirements {
+        let rows: Vec<Vec<String>> = requirements
+            .iter()
+            .map(|(name, c)| {
+                vec![
+                    name.clone(),
+                    opt(c.value, 2),
+                    fixed(c.target, 2),
+                    opt(c.margin, 2),
+                    if c.pass { "pass".into() } else { "FAIL".into() },
+                ]
+            })
+            .collect();
+        text.push('\n');
+        text.push_str(&text_table(
+            &["requirement", "value", "target", "margin", ""],
+            &rows,
+        ));
+    }
+    text
+}
+
+/// Per-cycle rows (plus weighted), from the JSON form so every powertrain's
+/// fields show without a table per kind.
+fn cycle_table(report: &VehicleReport) -> String {
+    let json = serde_json::to_value(report).unwrap_or_default();
+    let mut columns: Vec<(&str, &serde_json::Value)> = report
+        .cycles
+        .iter()
+        .map(|(name, _)| (name.as_str(), &json["cycles"][name]))
+        .collect();
+    if report.weighted.is_some() {
+        columns.push(("weighted", &json["weighted"]));
+    }
+    let mut quantities: Vec<&str> = Vec::new();
+    for (_, column) in &columns {
+        for (key, value) in column.as_object().into_iter().flatten() {
+            if value.is_number() && !quantities.contains(&key.as_str()) {
+                quantities.push(key);
+            }
+        }
+    }
+    let rows: Vec<Vec<String>> = quantities
+        .iter()
+        .map(|q| {
+            let mut row = vec![q.to_string()];
+            row.extend(
+                columns
+                    .iter()
+                    .map(|(_, c)| c[*q].as_f64().map_or_else(String::new, significant)),
+            );
+            row
+        })
+        .collect();
+    let mut header = vec!["cycle"];
+    header.extend(columns.iter().map(|(n, _)| *n));
+    text_table(&header, &rows)
+}
+
+/// Six significant digits, without exponent for everyday magnitudes.
+fn significant(x: f64) -> String {
+    if x == 0.0 || x.fract() == 0.0 && x.abs() < 1e9 {
+        return format!("{x}");
+    }
+    let digits = (5 - x.abs().log10().floor() as i32).clamp(0, 9) as usize;
+    fixed(x, digits)
+}

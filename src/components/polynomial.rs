@@ -1,0 +1,101 @@
+//! Polynomials p(x) = Σ a_j·x^j of any order, evaluated by Horner's rule.
+//!
+//! The Willans models of the engine (MODEL.md §5) and the electric machine
+//! (§12) give their internal efficiency e(c_m) and loss pressure p_loss(c_m)
+//! as polynomials in the mean piston (or rotor surface) speed c_m, written in
+//! files as coefficient lists with the constant term first.
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+
+/// A polynomial with finite coefficients, constant term first
+/// (`[a0, a1, a2]` is a0 + a1·x + a2·x²). Units are the caller's.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "Vec<f64>")]
+pub struct Polynomial {
+    coefficients: Vec<f64>,
+}
+
+impl Polynomial {
+    /// Builds a polynomial, naming `field` in the error when the list is
+    /// empty or a coefficient is not finite.
+    pub fn new(field: &str, coefficients: Vec<f64>) -> Result<Self> {
+        if coefficients.is_empty() {
+            return Err(Error::invalid(field, "needs at least one coefficient"));
+        }
+        if let Some(bad) = coefficients.iter().find(|c| !c.is_finite()) {
+            return Err(Error::invalid(
+                field,
+                format!("coefficients must be finite, got {bad}"),
+            ));
+        }
+        Ok(Polynomial { coefficients })
+    }
+
+    /// The value at `x` (Horner's rule; no allocation).
+    #[inline]
+    pub fn eval(&self, x: f64) -> f64 {
+        // Short polynomials unrolled: the hot path of every cycle step.
+        match self.coefficients.as_slice() {
+            [a] => *a,
+            [a, b] => a + x * b,
+            [a, b, c] => a + x * (b + x * c),
+            [a, b, c, d] => a + x * (b + x * (c + x * d)),
+            [a, b, c, d, e] => a + x * (b + x * (c + x * (d + x * e))),
+            all => all.iter().rev().fold(0.0, |acc, &c| acc * x + c),
+        }
+    }
+
+    /// The coefficients, constant term first.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coefficients
+    }
+}
+
+impl TryFrom<Vec<f64>> for Polynomial {
+    type Error = Error;
+
+    fn try_from(coefficients: Vec<f64>) -> Result<Self> {
+        Polynomial::new("polynomial", coefficients)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluates_constant_term_first() {
+        let p = Polynomial::new("p", vec![1.0, -2.0, 0.5]).unwrap();
+        assert_eq!(p.eval(0.0), 1.0);
+        assert!((p.eval(2.0) - (1.0 - 4.0 + 2.0)).abs() < 1e-12);
+        assert!((p.eval(-3.0) - (1.0 + 6.0 + 4.5)).abs() < 1e-12);
+        assert_eq!(p.coefficients(), &[1.0, -2.0, 0.5]);
+    }
+
+    #[test]
+    fn a_constant_is_a_polynomial() {
+        let p = Polynomial::new("p", vec![7.0]).unwrap();
+        assert_eq!(p.eval(123.0), 7.0);
+    }
+
+    #[test]
+    fn empty_or_non_finite_coefficients_are_errors() {
+        let empty = Polynomial::new("motor.e", vec![]).unwrap_err().to_string();
+        assert!(empty.starts_with("motor.e: "), "{empty}");
+        let nan = Polynomial::new("motor.e", vec![1.0, f64::NAN]).unwrap_err();
+        assert!(nan.to_string().contains("finite"), "{nan}");
+    }
+
+    #[test]
+    fn deserialises_from_a_list() {
+        #[derive(Deserialize)]
+        struct Holder {
+            p: Polynomial,
+        }
+        let h: Holder = toml::from_str("p = [0.5, 0.25]").unwrap();
+        assert_eq!(h.p.eval(2.0), 1.0);
+        assert!(toml::from_str::<Holder>("p = []").is_err());
+    }
+}

@@ -1,0 +1,460 @@
+//! Conventional powertrain over a cycle (MODEL.md §6, §7): engine, clutch,
+//! stepped gearbox, mechanical accessory load.
+//!
+//! * Propulsion: engine torque T_in + P_acc/ω_e in the gear the shift
+//!   strategy picks; first gear may slip at launch (clutch rule of §6); a step
+//!   no gear can serve is a trace miss at full load in the gear with the most
+//!   full-load wheel power, its deficit measured at the wheel.
+//! * Braking with v̄ > 0: friction brakes; with fuel cut-off the accessory load
+//!   is taken from the braking power reaching the engine, |P|·η_dr, and any
+//!   remainder is supplied by the fuelled engine in the strategy's gear.
+//! * Standstill: idle fuel with accessories (when `idle_fuel`).
+//!
+//! With `idle_fuel = false` (the report's assumption) every non-propulsion
+//! step costs nothing. Nothing here allocates or builds errors per step.
+
+use crate::components::engine::{Engine, SpeedPoint, WillansEngine};
+use crate::components::transmission::{Gearbox, Shift, Transmission, MAX_GEARS};
+use crate::components::CycleForces;
+use crate::kinematics::{Step, StepKind};
+use crate::sim::performance::Traction;
+
+/// Control settings of a conventional car (`[simulation]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConventionalControl {
+    /// Gear-choice strategy.
+    pub shift: Shift,
+    /// Fuel the engine at standstill (and for accessories while braking).
+    pub idle_fuel: bool,
+    /// Cut fuel while braking, taking accessories from the braking power.
+    pub fuel_cutoff: bool,
+    /// Drivability floor in gears above first, rad/s.
+    pub min_in_gear_radps: f64,
+}
+
+/// Engine + gearbox + accessory load.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conventional {
+    /// The engine.
+    pub engine: WillansEngine,
+    /// The stepped gearbox (overall ratios include the final drive).
+    pub gearbox: Gearbox,
+    /// Mechanical accessory load, W.
+    pub accessory_w: f64,
+    /// Clutch launch speed ω_launch, rad/s.
+    pub launch_speed_radps: f64,
+    /// Control settings.
+    pub control: ConventionalControl,
+}
+
+/// How the engine serves one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EngineStep {
+    /// Gear index (0 = first), for steps with the engine coupled.
+    pub gear: usize,
+    /// Engine speed, rad/s (0 when off or unfuelled).
+    pub speed_radps: f64,
+    /// Engine brake torque incl. accessories, N·m.
+    pub torque_nm: f64,
+    /// Fuel power, W.
+    pub fuel_w: f64,
+    /// Torque delivered through the clutch to the gearbox, N·m.
+    pub clutch_torque_nm: f64,
+    /// Clutch slip loss, W.
+    pub slip_w: f64,
+    /// Wheel power demanded but not delivered (trace miss), W.
+    pub deficit_w: f64,
+    /// Accessory power the engine supplied while fuelled, W.
+    pub accessory_w: f64,
+}
+
+impl EngineStep {
+    /// Fuelled shaft power incl. accessories and slip, W.
+    pub fn shaft_w(&self) -> f64 {
+        if self.fuel_w > 0.0 {
+            self.torque_nm * self.speed_radps
+        } else {
+            0.0
+        }
+    }
+}
+
+impl Conventional {
+    fn floor_radps(&self, gear: usize) -> f64 {
+        let idle = self.engine.idle_speed_radps();
+        if gear == 0 {
+            idle
+        } else {
+            idle.max(self.control.min_in_gear_radps)
+        }
+    }
+
+    /// Engine speed and point at which first gear delivers clutch torque
+    /// `clutch_nm` plus `accessory_w` at lock-up speed `lock_radps`: the
+    /// lowest speed in [max(ω_idle, ω_lock), max(ω_launch, ω_lock)] with
+    /// enough torque.
+    fn launch_point(
+        &self,
+        clutch_nm: f64,
+        accessory_w: f64,
+        lock_radps: f64,
+    ) -> Option<SpeedPoint> {
+        let lo = self.engine.idle_speed_radps().max(lock_radps);
+        let hi = self.launch_speed_radps.max(lock_radps);
+        if lo > self.engine.max_speed_radps() {
+            return None;
+        }
+        let surplus = |p: &SpeedPoint| p.max_torque_nm - clutch_nm - accessory_w / p.speed_radps;
+        let low_point = self.engine.speed_point(lo);
+        if surplus(&low_point) >= 0.0 {
+            return Some(low_point);
+        }
+        let high_point = self.engine.speed_point(hi);
+        if hi <= lo || surplus(&high_point) < 0.0 {
+            return None;
+        }
+        let (mut a, mut b) = (lo, hi);
+        for _ in 0..60 {
+            let mid = 0.5 * (a + b);
+            if surplus(&self.engine.speed_point(mid)) >= 0.0 {
+                b = mid;
+            } else {
+                a = mid;
+            }
+        }
+        Some(self.engine.speed_point(b))
+    }
+
+    /// The engine operating point serving clutch torque for wheel force
+    /// `force_n` (> 0) at `speed_mps` in `gear`: (point, clutch torque, lock-up
+    /// speed), or `None` outside the gear's speed window. Torque is not checked.
+    #[inline]
+    fn gear_point(
+        &self,
+        gear: usize,
+        force_n: f64,
+        accessory_w: f64,
+        speed_mps: f64,
+        r_w: f64,
+        floor: bool,
+    ) -> Option<(SpeedPoint, f64, f64)> {
+        let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+        let clutch_nm = self.gearbox.input_torque_nm(gear, force_n, r_w);
+        let point = if gear == 0 {
+            self.launch_point(clutch_nm, accessory_w, lock)?
+        } else {
+            let min = if floor {
+                self.floor_radps(gear)
+            } else {
+                self.engine.idle_speed_radps()
+            };
+            if lock < min || lock > self.engine.max_speed_radps() {
+                return None;
+            }
+            self.engine.speed_point(lock)
+        };
+        Some((point, clutch_nm, lock))
+    }
+
+    /// The cheapest way to serve wheel force `force_n` (≥ 0) plus accessory
+    /// power `accessory_w` among `gears` (ties: the lower gear), or `None` when
+    /// no gear can deliver it.
+    fn drive(
+        &self,
+        gears: std::ops::Range<usize>,
+        force_n: f64,
+        accessory_w: f64,
+        speed_mps: f64,
+        r_w: f64,
+        floor: bool,
+    ) -> Option<EngineStep> {
+        let mut best: Option<(f64, usize, SpeedPoint, f64, f64)> = None;
+        for gear in gears {
+            let Some((point, clutch_nm, lock)) =
+                self.gear_point(gear, force_n, accessory_w, speed_mps, r_w, floor)
+            else {
+                continue;
+            };
+            let torque_nm = clutch_nm + accessory_w / point.speed_radps;
+            if torque_nm > point.max_torque_nm {
+                continue;
+            }
+            let fuel_w = point.fuel_power_w(torque_nm);
+            if best.is_none_or(|b| fuel_w < b.0) {
+                best = Some((fuel_w, gear, point, clutch_nm, lock));
+            }
+        }
+        best.map(|(fuel_w, gear, point, clutch_nm, lock)| EngineStep {
+            gear,
+            speed_radps: point.speed_radps,
+            torque_nm: clutch_nm + accessory_w / point.speed_radps,
+            fuel_w,
+            clutch_torque_nm: clutch_nm,
+            slip_w: clutch_nm * (point.speed_radps - lock),
+            deficit_w: 0.0,
+            accessory_w,
+        })
+    }
+
+    /// Full load in the gear with the most full-load wheel power (trace miss).
+    fn full_load_fallback(&self, demand_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
+        let mut best = EngineStep {
+            deficit_w: demand_w,
+            gear: self.gearbox.gear_count() - 1,
+            ..EngineStep::default()
+        };
+        let mut best_wheel_w = 0.0;
+        for gear in 0..self.gearbox.gear_count() {
+            let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+            let speed = if gear == 0 {
+                lock.max(self.launch_speed_radps)
+            } else {
+                lock
+            };
+            let point = self.engine.speed_point(speed);
+            if point.max_torque_nm <= 0.0 {
+                continue;
+            }
+            let clutch_nm = point.max_torque_nm - self.accessory_w / speed;
+            let wheel_w = clutch_nm * lock * self.gearbox.efficiency();
+            if wheel_w > best_wheel_w {
+                best_wheel_w = wheel_w;
+                best = EngineStep {
+                    gear,
+                    speed_radps: speed,
+                    torque_nm: point.max_torque_nm,
+                    fuel_w: point.fuel_power_w(point.max_torque_nm),
+                    clutch_torque_nm: clutch_nm,
+                    slip_w: clutch_nm * (speed - lock),
+                    deficit_w: demand_w - wheel_w,
+                    accessory_w: self.accessory_w,
+                };
+            }
+        }
+        best
+    }
+
+    /// Serves a propulsion step of wheel force `force_n` at `speed_mps`.
+    pub fn propulsion(&self, force_n: f64, speed_mps: f64, r_w: f64) -> EngineStep {
+        let served = match self.control.shift {
+            Shift::Economy => self.drive(
+                0..self.gearbox.gear_count(),
+                force_n,
+                self.accessory_w,
+                speed_mps,
+                r_w,
+                true,
+            ),
+            Shift::Lowest => {
+                let gear = self.report_gear(speed_mps, r_w);
+                self.drive(
+                    gear..gear + 1,
+                    force_n,
+                    self.accessory_w,
+                    speed_mps,
+                    r_w,
+                    false,
+                )
+            }
+        };
+        served.unwrap_or_else(|| self.full_load_fallback(force_n * speed_mps, speed_mps, r_w))
+    }
+
+    /// The EcoCAR report's gear: the lowest that reaches `speed_mps` below redline.
+    fn report_gear(&self, speed_mps: f64, r_w: f64) -> usize {
+        self.gearbox
+            .lowest_gear_for_speed(speed_mps, self.engine.max_speed_radps(), r_w)
+    }
+
+    /// Serves a braking step whose wheel power is `wheel_power_w` (≤ 0 in
+    /// `midpoint`; its magnitude is the braking power).
+    pub fn braking(&self, wheel_power_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
+        if !self.control.idle_fuel {
+            return EngineStep::default();
+        }
+        let recovered_w = if self.control.fuel_cutoff {
+            (wheel_power_w.abs() * self.gearbox.efficiency()).min(self.accessory_w)
+        } else {
+            0.0
+        };
+        let load_w = self.accessory_w - recovered_w;
+        if load_w <= 0.0 {
+            return EngineStep::default();
+        }
+        // The accessory remainder alone, coupled in the strategy's gear at that
+        // gear's speed (first gear: at least idle, the clutch slipping).
+        let served = match self.control.shift {
+            Shift::Economy => self.drive(
+                0..self.gearbox.gear_count(),
+                0.0,
+                load_w,
+                speed_mps,
+                r_w,
+                true,
+            ),
+            Shift::Lowest => {
+                let gear = self.report_gear(speed_mps, r_w);
+                self.drive(gear..gear + 1, 0.0, load_w, speed_mps, r_w, false)
+            }
+        };
+        served.unwrap_or_else(|| self.idle(load_w))
+    }
+
+    /// Idling with accessories (or nothing without idle fuel).
+    pub fn standstill(&self) -> EngineStep {
+        if self.control.idle_fuel {
+            self.idle(self.accessory_w)
+        } else {
+            EngineStep::default()
+        }
+    }
+
+    /// Idling with an accessory load `accessory_w`.
+    fn idle(&self, accessory_w: f64) -> EngineStep {
+        let speed = self.engine.idle_speed_radps();
+        let torque_nm = accessory_w / speed;
+        EngineStep {
+            speed_radps: speed,
+            torque_nm,
+            fuel_w: self.engine.fuel_power_w(speed, torque_nm),
+            accessory_w,
+            ..EngineStep::default()
+        }
+    }
+
+    /// Serves one step given its kind and wheel force.
+    #[inline]
+    pub fn serve(&self, kind: StepKind, step: &Step, force_n: f64, r_w: f64) -> EngineStep {
+        match kind {
+            StepKind::Propulsion => self.propulsion(force_n, step.speed_mps, r_w),
+            StepKind::Braking => self.braking(force_n * step.speed_mps, step.speed_mps, r_w),
+            StepKind::Standstill => self.standstill(),
+        }
+    }
+
+    /// Runs a cycle at test mass `mass_kg`, calling `observe` on every step
+    /// (pass `|_, _, _| {}` for no trace).
+    pub fn run_cycle(
+        &self,
+        forces: &CycleForces,
+        mass_kg: f64,
+        r_w: f64,
+        mut observe: impl FnMut(&Step, StepKind, &EngineStep),
+    ) -> ConventionalTotals {
+        let kin = forces.kinematics();
+        let scheme = kin.scheme();
+        let mut totals = ConventionalTotals::default();
+        for (step, terms) in kin.steps().iter().zip(forces.terms()) {
+            let force_n = terms.force_n(mass_kg);
+            let kind = scheme.classify(step, force_n * step.speed_mps);
+            let served = self.serve(kind, step, force_n, r_w);
+            totals.add(kind, step, &served, force_n, self.gearbox.efficiency());
+            observe(step, kind, &served);
+        }
+        totals
+    }
+}
+
+/// Sums of a conventional car over one cycle (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ConventionalTotals {
+    /// Fuel energy, J.
+    pub fuel_j: f64,
+    /// Fuelled engine shaft work incl. accessories and slip, J.
+    pub shaft_j: f64,
+    /// Propulsion work delivered to the wheels, J.
+    pub wheel_j: f64,
+    /// Driveline loss on propulsion, J.
+    pub driveline_loss_j: f64,
+    /// Clutch slip loss, J.
+    pub slip_j: f64,
+    /// Accessory energy supplied by the fuelled engine, J.
+    pub accessory_j: f64,
+    /// Trace misses.
+    pub misses: TraceMisses,
+    /// Time in each gear over propulsion steps, s.
+    pub gear_time_s: [f64; MAX_GEARS],
+}
+
+/// Steps at which the powertrain could not follow the trace.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TraceMisses {
+    /// Number of steps.
+    pub steps: usize,
+    /// Energy not delivered at the wheels, J.
+    pub energy_j: f64,
+    /// Largest power deficit at the wheels, W.
+    pub max_deficit_w: f64,
+}
+
+impl TraceMisses {
+    /// Records a step short of `deficit_w` for `dt_s`.
+    #[inline]
+    pub fn record(&mut self, deficit_w: f64, dt_s: f64) {
+        self.steps += 1;
+        self.energy_j += deficit_w * dt_s;
+        self.max_deficit_w = self.max_deficit_w.max(deficit_w);
+    }
+}
+
+impl ConventionalTotals {
+    #[inline]
+    fn add(
+        &mut self,
+        kind: StepKind,
+        step: &Step,
+        served: &EngineStep,
+        force_n: f64,
+        efficiency: f64,
+    ) {
+        let dt = step.dt_s;
+        self.fuel_j += served.fuel_w * dt;
+        self.shaft_j += served.shaft_w() * dt;
+        self.slip_j += served.slip_w * dt;
+        if served.fuel_w > 0.0 {
+            self.accessory_j += served.accessory_w * dt;
+        }
+        if kind == StepKind::Propulsion {
+            let delivered_w = force_n * step.speed_mps - served.deficit_w;
+            self.wheel_j += delivered_w * dt;
+            self.driveline_loss_j += delivered_w * (1.0 / efficiency - 1.0) * dt;
+            self.gear_time_s[served.gear] += dt;
+            if served.deficit_w > 0.0 {
+                self.misses.record(served.deficit_w, dt);
+            }
+        }
+    }
+}
+
+impl Traction for Conventional {
+    /// Best gear at full load ((T_max(ω_e) − P_acc/ω_e)·G·η/r_w, no floor);
+    /// with `lowest` shift, the report's gear. First gear slips at ω_launch
+    /// while its lock-up speed is below it.
+    fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
+        let force_in = |gear: usize| {
+            let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+            let speed = if gear == 0 {
+                lock.max(self.launch_speed_radps)
+            } else {
+                lock
+            };
+            let max_torque_nm = self.engine.max_torque_nm(speed);
+            if max_torque_nm <= 0.0 {
+                return 0.0;
+            }
+            self.gearbox
+                .wheel_force_n(gear, max_torque_nm - self.accessory_w / speed, r_w)
+        };
+        match self.control.shift {
+            Shift::Economy => (0..self.gearbox.gear_count())
+                .map(force_in)
+                .fold(0.0, f64::max),
+            Shift::Lowest => force_in(self.report_gear(speed_mps, r_w)),
+        }
+    }
+
+    fn speed_limit_mps(&self, r_w: f64) -> f64 {
+        let top = self.gearbox.gear_count() - 1;
+        self.engine.max_speed_radps() * r_w / self.gearbox.ratio(top)
+    }
+}

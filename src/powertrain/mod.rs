@@ -1,0 +1,18 @@
+//! Powertrains: how a vehicle turns fuel and electricity into wheel work.
+//! One file per architecture; the [`Powertrain`] enum dispatches statically.
+
+pub mod conventional;
+
+pub use conventional::{
+    Conventional, ConventionalControl, ConventionalTotals, EngineStep, TraceMisses,
+};
+
+/// The powertrain of a vehicle.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Powertrain {
+    /// No powertrain: a glider for the "at the wheels" analysis.
+    Glider,
+    /// Engine, clutch and stepped gearbox.
+    Conventional(Box<Conventional>),
+}

@@ -1,0 +1,232 @@
+//! Wide-open-throttle performance (MODEL.md §9): acceleration by explicit
+//! Euler, top speed, gradeability and the sustained-grade check, on the same
+//! component models as the cycle simulation.
+
+use serde::Serialize;
+
+use crate::components::RoadLoad;
+use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
+
+/// What a powertrain can put to the road at full load.
+pub trait Traction {
+    /// Best full-load tractive force at road speed `speed_mps` on wheels of
+    /// radius `wheel_radius_m`, N (accessory load already subtracted).
+    fn max_tractive_force_n(&self, speed_mps: f64, wheel_radius_m: f64) -> f64;
+
+    /// Tractive force the powertrain can hold for `duration_s` at
+    /// `speed_mps`, N (default: the full-load force).
+    fn sustained_tractive_force_n(
+        &self,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+        duration_s: f64,
+    ) -> f64 {
+        let _ = duration_s;
+        self.max_tractive_force_n(speed_mps, wheel_radius_m)
+    }
+
+    /// Highest road speed any machine speed limit allows, m/s.
+    fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64;
+}
+
+/// Settings of the performance tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerformanceTest {
+    /// Euler step, s.
+    pub dt_s: f64,
+    /// Give up accelerating after this long, s.
+    pub max_time_s: f64,
+    /// Speed of the gradeability and sustained-grade tests, m/s.
+    pub grade_speed_mps: f64,
+    /// Duration of the sustained-grade test, s.
+    pub sustained_duration_s: f64,
+}
+
+impl Default for PerformanceTest {
+    fn default() -> Self {
+        PerformanceTest {
+            dt_s: 0.01,
+            max_time_s: 120.0,
+            grade_speed_mps: 60.0 * MPS_PER_MPH,
+            sustained_duration_s: 20.0 * 60.0,
+        }
+    }
+}
+
+/// Performance results; times are `None` when the speed is never reached.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Performance {
+    /// 0–60 mph, s.
+    pub accel_0_60_mph_s: Option<f64>,
+    /// 0–100 km/h, s.
+    pub accel_0_100_kph_s: Option<f64>,
+    /// 50–70 mph in the same run, s.
+    pub passing_50_70_mph_s: Option<f64>,
+    /// Top speed, km/h.
+    pub top_speed_kph: f64,
+    /// Largest grade held at the grade speed at test mass, %.
+    pub gradeability_60mph_pct: f64,
+    /// Largest grade held for the sustained duration at the grade speed at GVWR, %.
+    pub sustained_grade_gvwr_pct: f64,
+}
+
+/// Runs every performance test at test mass `mass_kg`.
+pub fn evaluate(
+    traction: &impl Traction,
+    road: &impl RoadLoad,
+    mass_kg: f64,
+    test: &PerformanceTest,
+) -> Performance {
+    let r_w = road.wheel_radius_m();
+    let targets = [
+        60.0 * MPS_PER_MPH,
+        100.0 * MPS_PER_KPH,
+        50.0 * MPS_PER_MPH,
+        70.0 * MPS_PER_MPH,
+    ];
+    let times = acceleration_times(traction, road, mass_kg, test, targets);
+    let v = test.grade_speed_mps;
+    let sustained_n = traction.sustained_tractive_force_n(v, r_w, test.sustained_duration_s);
+    Performance {
+        accel_0_60_mph_s: times[0],
+        accel_0_100_kph_s: times[1],
+        passing_50_70_mph_s: times[3].zip(times[2]).map(|(t70, t50)| t70 - t50),
+        top_speed_kph: top_speed_mps(traction, road, mass_kg) / MPS_PER_KPH,
+        gradeability_60mph_pct: 100.0
+            * road.gradeability(mass_kg, v, traction.max_tractive_force_n(v, r_w)),
+        sustained_grade_gvwr_pct: 100.0 * road.gradeability(road.gvwr_kg(), v, sustained_n),
+    }
+}
+
+/// Times at which a full-load run from rest on the flat reaches each of
+/// `targets_mps` (ascending order not required), interpolated in the step.
+pub fn acceleration_times<const N: usize>(
+    traction: &impl Traction,
+    road: &impl RoadLoad,
+    mass_kg: f64,
+    test: &PerformanceTest,
+    targets_mps: [f64; N],
+) -> [Option<f64>; N] {
+    let r_w = road.wheel_radius_m();
+    let inertia_kg = mass_kg * road.inertia_factor();
+    let top = targets_mps.iter().copied().fold(0.0, f64::max);
+    let mut times = [None; N];
+    let (mut t, mut v) = (0.0, 0.0);
+    while v < top && t < test.max_time_s {
+        let resistance_n = road.moving_terms(v, 0.0, 1.0).force_n(mass_kg);
+        let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) / inertia_kg;
+        if accel <= 0.0 {
+            break;
+        }
+        let v_next = v + accel * test.dt_s;
+        for (slot, &target) in times.iter_mut().zip(&targets_mps) {
+            if slot.is_none() && v_next >= target {
+                *slot = Some(t + test.dt_s * (target - v) / (v_next - v));
+            }
+        }
+        t += test.dt_s;
+        v = v_next;
+    }
+    times
+}
+
+/// Highest speed with tractive force ≥ road load on the flat, m/s (to 1e-6 m/s).
+pub fn top_speed_mps(traction: &impl Traction, road: &impl RoadLoad, mass_kg: f64) -> f64 {
+    const SCAN_STEP_MPS: f64 = 0.05;
+    let r_w = road.wheel_radius_m();
+    let surplus = |v: f64| {
+        traction.max_tractive_force_n(v, r_w) - road.moving_terms(v, 0.0, 1.0).force_n(mass_kg)
+    };
+    let limit = traction.speed_limit_mps(r_w);
+    if surplus(limit) >= 0.0 {
+        return limit;
+    }
+    let mut high = limit;
+    let mut low = limit - SCAN_STEP_MPS;
+    while low > 0.0 && surplus(low) < 0.0 {
+        high = low;
+        low -= SCAN_STEP_MPS;
+    }
+    if low <= 0.0 {
+        return 0.0;
+    }
+    while high - low > 1e-7 {
+        let mid = 0.5 * (low + high);
+        if surplus(mid) >= 0.0 {
+            low = mid;
+        } else {
+            high = mid;
+        }
+    }
+    low
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::components::Glider;
+
+    /// A constant-power machine capped at a constant force.
+    struct ConstantPower {
+        power_w: f64,
+        force_n: f64,
+        limit_mps: f64,
+    }
+
+    impl Traction for ConstantPower {
+        fn max_tractive_force_n(&self, speed_mps: f64, _: f64) -> f64 {
+            if speed_mps > self.limit_mps {
+                0.0
+            } else {
+                self.force_n.min(self.power_w / speed_mps.max(1e-9))
+            }
+        }
+        fn speed_limit_mps(&self, _: f64) -> f64 {
+            self.limit_mps
+        }
+    }
+
+    fn glider() -> Glider {
+        crate::Vehicle::ecocar_glider().glider
+    }
+
+    #[test]
+    fn top_speed_balances_power_and_drag() {
+        let g = glider();
+        let machine = ConstantPower {
+            power_w: 50_000.0,
+            force_n: 5000.0,
+            limit_mps: 100.0,
+        };
+        let v = top_speed_mps(&machine, &g, 1500.0);
+        let road = g.moving_terms(v, 0.0, 1.0).force_n(1500.0);
+        assert!((road * v - 50_000.0).abs() < 0.1, "{}", road * v);
+    }
+
+    #[test]
+    fn a_speed_limit_caps_top_speed() {
+        let machine = ConstantPower {
+            power_w: 500_000.0,
+            force_n: 5000.0,
+            limit_mps: 30.0,
+        };
+        assert_eq!(top_speed_mps(&machine, &glider(), 1500.0), 30.0);
+    }
+
+    #[test]
+    fn constant_force_acceleration_matches_euler_by_hand() {
+        let g = Glider {
+            cda_m2: 1e-12,
+            crr: 0.0,
+            ..glider()
+        };
+        let machine = ConstantPower {
+            power_w: f64::INFINITY,
+            force_n: 3000.0,
+            limit_mps: 100.0,
+        };
+        let test = PerformanceTest::default();
+        let [t] = acceleration_times(&machine, &g, 1500.0, &test, [20.0]);
+        assert!((t.unwrap() - 10.0).abs() < 1e-6, "{t:?}");
+    }
+}

@@ -1,0 +1,404 @@
+//! The conventional HR-V (MODEL.md §5–§9, §18): golden values, closed-form
+//! and energy-balance checks, scaling and bad inputs.
+
+use pevsize::components::CycleForces;
+use pevsize::powertrain::Powertrain;
+use pevsize::sim::PreparedCycle;
+use pevsize::{DriveCycle, Scheme, Vehicle};
+use std::fs;
+
+use crate::common::{assert_rel, pevsize_error, pevsize_json, vehicle};
+
+const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
+
+/// fuel Wh/km, L/100 km, mpg, GHG g/km, mean engine efficiency, range km;
+/// columns udds505, hwfet, us06_city, us06_highway, weighted.
+type Golden = [[f64; 5]; 6];
+const ROWS: [&str; 6] = [
+    "fuel_wh_per_km",
+    "fuel_l_per_100km",
+    "mpg",
+    "ghg_g_per_km",
+    "engine_mean_efficiency",
+    "range_km",
+];
+
+const PHYSICAL: Golden = [
+    [951.270, 699.406, 1228.58, 790.344, 887.453],
+    [11.1465, 8.19529, 14.3959, 9.26086, 10.3987],
+    [21.1021, 28.7012, 16.3390, 25.3988, 22.6195],
+    [317.724, 233.602, 410.346, 263.975, 296.409],
+    [0.325083, 0.321128, 0.338538, 0.331578, 0.329919],
+    [339.568, 461.850, 262.922, 408.709, 363.986],
+];
+const PHYSICAL_MISSES: [u64; 4] = [0, 0, 2, 2];
+
+const STUDY: Golden = [
+    [1102.25, 868.937, 1286.12, 829.951, 977.459],
+    [12.9156, 10.1818, 15.0701, 9.72495, 11.4534],
+    [18.2116, 23.1015, 15.6080, 24.1867, 20.5367],
+    [368.151, 290.225, 429.564, 277.204, 326.471],
+    [0.209977, 0.193977, 0.296771, 0.257393, 0.242375],
+    [293.056, 371.743, 251.160, 389.205, 330.470],
+];
+const STUDY_MISSES: [u64; 4] = [0, 0, 3, 3];
+
+/// 0-60 mph s, 0-100 km/h s, 50-70 mph s, top speed km/h, gradeability %.
+const WOT: [(&str, f64); 5] = [
+    ("accel_0_60_mph_s", 9.85220),
+    ("accel_0_100_kph_s", 10.4298),
+    ("passing_50_70_mph_s", 5.70734),
+    ("top_speed_kph", 200.944),
+    ("gradeability_60mph_pct", 19.1504),
+];
+
+fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) {
+    const TOL: f64 = 0.005;
+    assert_rel(
+        "test mass",
+        report["mass_kg"]["test"].as_f64().unwrap(),
+        1695.54,
+        1e-5,
+    );
+    for (r, row) in ROWS.iter().enumerate() {
+        for (c, cycle) in CYCLES.iter().enumerate() {
+            let value = report["cycles"][cycle][row].as_f64().unwrap();
+            assert_rel(&format!("{cycle} {row}"), value, golden[r][c], TOL);
+        }
+        let weighted = report["weighted"][row].as_f64().unwrap();
+        assert_rel(&format!("weighted {row}"), weighted, golden[r][4], TOL);
+    }
+    for (cycle, expected) in CYCLES.iter().zip(misses) {
+        assert_eq!(
+            report["cycles"][cycle]["trace_miss_steps"], *expected,
+            "{cycle} trace misses"
+        );
+    }
+    for (name, expected) in WOT {
+        assert_rel(
+            name,
+            report["performance"][name].as_f64().unwrap(),
+            expected,
+            TOL,
+        );
+    }
+}
+
+#[test]
+fn hrv_physical_settings_reproduce_model_md_18() {
+    let path = vehicle("hrv.toml");
+    check_golden(
+        &pevsize_json(&["simulate", path.to_str().unwrap(), "--format", "json"]),
+        &PHYSICAL,
+        &PHYSICAL_MISSES,
+    );
+}
+
+#[test]
+fn a_file_extending_hrv_with_study_settings_reproduces_model_md_18() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = vehicle("hrv.toml");
+    let text = format!(
+        "extends = {:?}\n[simulation]\nscheme = \"backward\"\nshift = \"lowest\"\nidle_fuel = false\n",
+        base.to_str().unwrap()
+    );
+    let path = dir.path().join("study.toml");
+    fs::write(&path, text).unwrap();
+    check_golden(
+        &pevsize_json(&["simulate", path.to_str().unwrap(), "--format", "json"]),
+        &STUDY,
+        &STUDY_MISSES,
+    );
+    let shipped = vehicle("hrv_study.toml");
+    check_golden(
+        &pevsize_json(&["simulate", shipped.to_str().unwrap(), "--format", "json"]),
+        &STUDY,
+        &STUDY_MISSES,
+    );
+}
+
+#[test]
+fn the_three_hrv_engines_run_and_rank_as_expected() {
+    let fuel_and_time = |file: &str| {
+        let r = pevsize_json(&[
+            "simulate",
+            vehicle(file).to_str().unwrap(),
+            "--format",
+            "json",
+        ]);
+        (
+            r["weighted"]["fuel_wh_per_km"].as_f64().unwrap(),
+            r["performance"]["accel_0_60_mph_s"].as_f64().unwrap(),
+        )
+    };
+    let (r18, r16, l13) = (
+        fuel_and_time("hrv.toml"),
+        fuel_and_time("hrv_r16a.toml"),
+        fuel_and_time("hrv_l13a.toml"),
+    );
+    assert!(
+        r18.0 > r16.0 && r16.0 > l13.0,
+        "fuel {r18:?} {r16:?} {l13:?}"
+    );
+    assert!(
+        r18.1 < r16.1 && r16.1 < l13.1,
+        "0-60 {r18:?} {r16:?} {l13:?}"
+    );
+}
+
+fn hrv() -> Vehicle {
+    Vehicle::from_file(&vehicle("hrv.toml")).unwrap()
+}
+
+fn with_table(text: &str) -> Vehicle {
+    let mut table = pevsize::config::load_table(&vehicle("hrv.toml")).unwrap();
+    pevsize::config::merge_into(&mut table, pevsize::config::parse_table(text).unwrap());
+    Vehicle::from_table("variant", table).unwrap()
+}
+
+/// Fuel power of the §5 formula by hand for the R18A at (ω, T), W, and its
+/// full-load torque, N·m.
+fn r18a_by_hand(w: f64, t: f64) -> (f64, f64) {
+    use std::f64::consts::PI;
+    let (vd, s) = (1.799e-3, 0.0873);
+    let c = s * w / PI;
+    let e = 0.361 + 0.00999 * c - 0.00019 * c * c;
+    let p_loss = (1.0409 + 0.0926 * c + 0.0049 * c * c) * 1e5;
+    let p_me = 4.0 * PI * t / vd;
+    (
+        (p_me + p_loss) / e * vd * w / (4.0 * PI),
+        (e * 32.8e5 - p_loss) * vd / (4.0 * PI),
+    )
+}
+
+#[test]
+fn constant_speed_fuel_is_the_willans_formula_by_hand() {
+    let v = 22.0;
+    let cycle = DriveCycle::new(
+        "cruise",
+        (0..=100).map(f64::from).collect(),
+        vec![v; 101],
+        None,
+    )
+    .unwrap();
+    let car = hrv();
+    let report = car
+        .evaluate_on(&[PreparedCycle::new(&cycle, 0.0, Scheme::Midpoint, 1.0).unwrap()])
+        .unwrap();
+    let fuel_wh_per_km = report.cycles[0].1.fuel.as_ref().unwrap().fuel_wh_per_km;
+    let m = car.test_mass_kg();
+    let force = m * 9.81 * 0.009 + 0.5 * 1.26 * 0.75 * v * v;
+    let gears = [3.642, 1.885, 1.361, 1.024, 0.830, 0.686];
+    let best_w = gears
+        .iter()
+        .filter_map(|g| {
+            let ratio = g * 4.705;
+            let w = ratio * v / 0.348;
+            let t = force * 0.348 / (ratio * 0.95) + 8000.0 / w;
+            let (fuel_w, t_max) = r18a_by_hand(w, t);
+            let in_window = w >= 1200.0 * std::f64::consts::PI / 30.0
+                && w <= 6700.0 * std::f64::consts::PI / 30.0;
+            (in_window && t <= t_max).then_some(fuel_w)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let expected_wh_per_km = best_w * 100.0 / 3600.0 / (v * 100.0 / 1000.0);
+    assert_rel("cruise fuel", fuel_wh_per_km, expected_wh_per_km, 1e-12);
+}
+
+#[test]
+fn energy_balances_on_every_cycle_and_setting() {
+    for study in [false, true] {
+        let car = if study {
+            with_table(
+                "[simulation]\nscheme = \"backward\"\nshift = \"lowest\"\nidle_fuel = false\n",
+            )
+        } else {
+            hrv()
+        };
+        let Powertrain::Conventional(c) = &car.powertrain else {
+            panic!("conventional")
+        };
+        for cycle in car.four_cycle().unwrap() {
+            let forces = CycleForces::new(cycle.kinematics.clone(), &car.glider);
+            let t = c.run_cycle(
+                &forces,
+                car.test_mass_kg(),
+                car.glider.wheel_radius_m,
+                |_, _, _| {},
+            );
+            let parts = t.wheel_j + t.driveline_loss_j + t.slip_j + t.accessory_j;
+            assert_rel(
+                &format!("{} balance (study {study})", cycle.name),
+                t.shaft_j,
+                parts,
+                1e-9,
+            );
+            assert!(t.fuel_j > t.shaft_j, "fuel exceeds shaft work");
+        }
+    }
+}
+
+#[test]
+fn a_tiny_engine_misses_the_us06_trace_but_still_reports() {
+    let car = with_table("[engine]\ndisplacement_l = 0.6\n");
+    let report = car.evaluate().unwrap();
+    let highway = &report.cycles[3].1;
+    assert!(
+        highway.trace_miss_steps > 20,
+        "{}",
+        highway.trace_miss_steps
+    );
+    assert!(highway.trace_miss_energy_wh > 0.0);
+    assert!(highway.fuel.as_ref().unwrap().fuel_wh_per_km.is_finite());
+}
+
+#[test]
+fn displacement_scaling_is_monotonic() {
+    let mut last: Option<(f64, f64)> = None;
+    for litres in [1.0, 1.3, 1.6, 1.9, 2.2, 2.5] {
+        let car = with_table(&format!("[engine]\ndisplacement_l = {litres}\n"));
+        let report = car.evaluate().unwrap();
+        let udds = report.cycles[0].1.fuel.as_ref().unwrap().fuel_wh_per_km;
+        let accel = report.performance.accel_0_60_mph_s.unwrap_or(f64::INFINITY);
+        if let Some((last_udds, last_accel)) = last {
+            assert!(
+                udds > last_udds,
+                "{litres} L: UDDS fuel {udds} not above {last_udds}"
+            );
+            assert!(
+                accel < last_accel,
+                "{litres} L: 0-60 {accel} not below {last_accel}"
+            );
+        }
+        last = Some((udds, accel));
+    }
+}
+
+fn variant_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let base = vehicle("hrv.toml");
+    let body = format!("extends = {:?}\n{text}", base.to_str().unwrap());
+    fs::write(dir.path().join("bad.toml"), body).unwrap();
+    pevsize_error(dir.path(), &["simulate", "bad.toml"])
+}
+
+#[test]
+fn bad_engine_and_gearbox_inputs_name_file_key_and_problem() {
+    let cases = [
+        (
+            "[transmission]\ngears = []\n",
+            "bad.toml: transmission.gears: needs 1 to 12 gear ratios, has 0",
+        ),
+        (
+            "[transmission]\ngears = [3.6, -1.9]\n",
+            "bad.toml: transmission.gears[1]: must be a positive number, got -1.9",
+        ),
+        (
+            "[transmission]\nfinal_drive = -4.7\n",
+            "bad.toml: transmission.final_drive: must be a positive number",
+        ),
+        (
+            "[engine]\ne = [0.0]\n",
+            "bad.toml: engine.e: e(c_m) must lie in (0, 1)",
+        ),
+        (
+            "[engine]\ne = [-0.3, 0.01]\n",
+            "bad.toml: engine.e: e(c_m) must lie in (0, 1)",
+        ),
+        (
+            "[engine]\nredline_rpm = 700.0\n",
+            "bad.toml: engine.redline_rpm: redline 700 rpm must be above idle 750 rpm",
+        ),
+        (
+            "[engine]\ndisplacement_l = 0.0\n",
+            "bad.toml: engine.displacement_l: must be a positive number, got 0",
+        ),
+        (
+            "[engine]\ncylinders = 4\n",
+            "bad.toml: engine.cylinders: unknown field `cylinders`",
+        ),
+        (
+            "[simulation]\nshift = \"sport\"\n",
+            "bad.toml: simulation.shift: unknown variant `sport`",
+        ),
+        (
+            "[fuel]\ntank_l = -1.0\n",
+            "bad.toml: fuel.tank_l: must be a positive number",
+        ),
+    ];
+    for (text, expected) in cases {
+        let err = variant_error(text);
+        assert!(
+            err.starts_with(&format!("pevsize: {expected}")),
+            "{err:?} should start with {expected:?}"
+        );
+    }
+}
+
+#[test]
+fn the_engine_map_peak_efficiency_matches_model_md_5() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("map.csv");
+    let status = crate::common::pevsize(
+        dir.path(),
+        &[
+            "map",
+            vehicle("hrv.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(status.status.success());
+    let mut reader = csv::Reader::from_path(&out).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let eff = header.iter().position(|h| h == "efficiency").unwrap();
+    let rpm = header.iter().position(|h| h == "speed_rpm").unwrap();
+    let best = reader
+        .records()
+        .map(|r| r.unwrap())
+        .max_by(|a, b| {
+            a[eff]
+                .parse::<f64>()
+                .unwrap()
+                .total_cmp(&b[eff].parse::<f64>().unwrap())
+        })
+        .unwrap();
+    assert_rel(
+        "peak efficiency",
+        best[eff].parse().unwrap(),
+        0.367100,
+        1e-5,
+    );
+    assert_rel("its speed", best[rpm].parse().unwrap(), 3628.31, 1e-5);
+}
+
+#[test]
+fn a_trace_has_one_row_per_step_with_units_in_the_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("trace.csv");
+    let result = crate::common::pevsize(
+        dir.path(),
+        &[
+            "simulate",
+            vehicle("hrv.toml").to_str().unwrap(),
+            "--cycle",
+            "us06_city",
+            "--trace",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let text = fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("time_s,speed_kph,accel_mps2,kind,"),
+        "{header}"
+    );
+    assert!(header.contains("engine_speed_rpm") && header.contains("fuel_rate_g_per_s"));
+    assert_eq!(lines.count(), 235);
+}

@@ -196,8 +196,8 @@ fn constant_speed_fuel_is_the_willans_formula_by_hand() {
             let w = ratio * v / 0.348;
             let t = force * 0.348 / (ratio * 0.95) + 8000.0 / w;
             let (fuel_w, t_max) = r18a_by_hand(w, t);
-            let in_window = w >= 1200.0 * std::f64::consts::PI / 30.0
-                && w <= 6700.0 * std::f64::consts::PI / 30.0;
+            let rpm = w * 30.0 / std::f64::consts::PI;
+            let in_window = (1200.0..=6700.0).contains(&rpm);
             (in_window && t <= t_max).then_some(fuel_w)
         })
         .fold(f64::INFINITY, f64::min);

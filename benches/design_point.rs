@@ -55,8 +55,26 @@ fn design_point(c: &mut Criterion) {
                 .iter()
                 .map(|f| {
                     conventional
-                        .run_cycle(f, black_box(mass), r_w, |_, _, _| {})
+                        .run_cycle(f, black_box(mass), r_w, |_, _, _, _| {})
                         .fuel_j
+                })
+                .sum::<f64>()
+        })
+    });
+    let bev = load("bev_6to1.toml");
+    let bev_forces = prepared(&bev);
+    let Powertrain::Electric(electric) = &bev.powertrain else {
+        unreachable!()
+    };
+    let (bev_mass, soc) = (bev.test_mass_kg(), electric.window.max);
+    per_step.bench_function("electric_bev", |b| {
+        b.iter(|| {
+            bev_forces
+                .iter()
+                .map(|f| {
+                    electric
+                        .run_cycle(f, black_box(bev_mass), r_w, soc, |_, _, _, _| {})
+                        .chemical_j
                 })
                 .sum::<f64>()
         })
@@ -70,6 +88,9 @@ fn design_point(c: &mut Criterion) {
     });
     whole.bench_function("conventional_hrv_evaluate", |b| {
         b.iter(|| black_box(&hrv).evaluate_on(&cycles).unwrap())
+    });
+    whole.bench_function("electric_bev_evaluate", |b| {
+        b.iter(|| black_box(&bev).evaluate_on(&cycles).unwrap())
     });
     whole.finish();
 }

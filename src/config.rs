@@ -37,6 +37,7 @@ fn load_chain(path: &Path, visiting: &mut Vec<PathBuf>) -> Result<toml::Table> {
         source,
     })?;
     let mut table = parse_table(&text).map_err(|e| e.in_file(shown.clone()))?;
+    resolve_paths(&mut table, path.parent().unwrap_or(Path::new(".")));
     let Some(base) = table.remove(EXTENDS_KEY) else {
         return Ok(table);
     };
@@ -54,6 +55,31 @@ fn load_chain(path: &Path, visiting: &mut Vec<PathBuf>) -> Result<toml::Table> {
     visiting.pop();
     merge_into(&mut merged, table);
     Ok(merged)
+}
+
+/// Dotted keys whose string values are file paths relative to the file that
+/// gives them.
+pub const PATH_KEYS: [&[&str]; 1] = [&["battery", "cell"]];
+
+/// Makes the relative paths under [`PATH_KEYS`] relative to `dir` instead,
+/// so that they survive merging tables from files in other folders.
+fn resolve_paths(table: &mut toml::Table, dir: &Path) {
+    for key in PATH_KEYS {
+        let Some((last, parents)) = key.split_last() else {
+            continue;
+        };
+        let mut node = Some(&mut *table);
+        for part in parents {
+            node = node
+                .and_then(|t| t.get_mut(*part))
+                .and_then(|v| v.as_table_mut());
+        }
+        if let Some(toml::Value::String(value)) = node.and_then(|t| t.get_mut(*last)) {
+            if Path::new(value.as_str()).is_relative() {
+                *value = dir.join(value.as_str()).display().to_string();
+            }
+        }
+    }
 }
 
 /// Parses TOML text into a table, with a 1-based line and column on errors.

@@ -5,14 +5,18 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::components::battery::{Battery, BatterySpec};
 use crate::components::engine::{Engine, EngineSpec};
+use crate::components::motor::{Motor, MotorSpec};
 use crate::components::transmission::{Shift, Transmission, TransmissionSpec};
 use crate::components::{CycleForces, Glider};
 use crate::config;
 use crate::error::{require_non_negative, require_positive, Error, Result};
 use crate::kinematics::Scheme;
 use crate::metrics::{Fuel, Requirements};
-use crate::powertrain::{Conventional, ConventionalControl, Powertrain};
+use crate::powertrain::{
+    Conventional, ConventionalControl, Electric, ElectricalSettings, Powertrain, SocWindow,
+};
 use crate::sim::performance::PerformanceTest;
 use crate::sim::wheels::{RequirementPowers, WheelEnergy, WheelsReport};
 use crate::sim::PreparedCycle;
@@ -75,6 +79,10 @@ struct VehicleSpec {
     engine: Option<EngineSpec>,
     transmission: Option<TransmissionSpec>,
     fuel: Option<Fuel>,
+    motor: Option<MotorSpec>,
+    battery: Option<BatterySpec>,
+    #[serde(default)]
+    electrical: ElectricalSpec,
     #[serde(default)]
     requirements: Requirements,
     /// Declared extra mass, kg.
@@ -83,6 +91,55 @@ struct VehicleSpec {
     /// Read by the sweep, not by the vehicle.
     #[allow(dead_code)]
     sweep: Option<toml::Value>,
+}
+
+/// `[electrical]`: the electrical side of an electrified vehicle.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ElectricalSpec {
+    /// Electrical accessory load on the battery, W.
+    pub accessory_w: f64,
+    /// Wall-to-battery charger efficiency.
+    pub charger_efficiency: f64,
+    /// Share of the braking force offered to regeneration.
+    pub regen_share: f64,
+    /// WTW GHG of grid electricity at the wall, g CO2e/kWh.
+    pub grid_ghg_g_per_kwh: f64,
+}
+
+impl Default for ElectricalSpec {
+    fn default() -> Self {
+        ElectricalSpec {
+            accessory_w: 0.0,
+            charger_efficiency: 0.90,
+            regen_share: 1.0,
+            grid_ghg_g_per_kwh: 489.0,
+        }
+    }
+}
+
+impl ElectricalSpec {
+    fn settings(&self) -> Result<ElectricalSettings> {
+        require_non_negative("electrical.accessory_w", self.accessory_w)?;
+        require_non_negative("electrical.grid_ghg_g_per_kwh", self.grid_ghg_g_per_kwh)?;
+        if !(self.charger_efficiency > 0.0 && self.charger_efficiency <= 1.0) {
+            return Err(Error::invalid(
+                "electrical.charger_efficiency",
+                format!("must be in (0, 1], got {}", self.charger_efficiency),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.regen_share) {
+            return Err(Error::invalid(
+                "electrical.regen_share",
+                format!("must be in [0, 1], got {}", self.regen_share),
+            ));
+        }
+        Ok(ElectricalSettings {
+            accessory_w: self.accessory_w,
+            regen_share: self.regen_share,
+            charger_efficiency: self.charger_efficiency,
+        })
+    }
 }
 
 /// Mass breakdown (MODEL.md §8), kg; absent components are `None`.
@@ -101,6 +158,12 @@ pub struct MassBreakdown {
     /// Full fuel tank (when counted in the test mass).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fuel: Option<f64>,
+    /// Traction motor(s) with inverter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor: Option<f64>,
+    /// Battery pack.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub battery: Option<f64>,
     /// Declared extra mass.
     pub extra: f64,
 }
@@ -124,6 +187,8 @@ pub struct Vehicle {
     pub requirements: Requirements,
     /// Mass breakdown.
     pub mass: MassBreakdown,
+    /// WTW GHG of grid electricity at the wall, g CO2e/kWh.
+    pub grid_ghg_g_per_kwh: f64,
 }
 
 impl Vehicle {
@@ -136,8 +201,9 @@ impl Vehicle {
         Self::from_table(&stem, table).map_err(|e| e.in_file(path.display().to_string()))
     }
 
-    /// Builds a vehicle from an already merged table; `default_name` is used
-    /// when the table has no `name`.
+    /// Builds a vehicle from an already merged table (file paths in it, such
+    /// as `battery.cell`, already resolved); `default_name` is used when the
+    /// table has no `name`.
     pub fn from_table(default_name: &str, table: toml::Table) -> Result<Self> {
         let spec: VehicleSpec = config::from_table(table)?;
         spec.glider.validate()?;
@@ -148,6 +214,7 @@ impl Vehicle {
         fuel.validate()?;
         let powertrain = build_powertrain(&spec)?;
         let mass = mass_breakdown(&spec, &powertrain, &fuel);
+        let grid_ghg_g_per_kwh = spec.electrical.grid_ghg_g_per_kwh;
         Ok(Vehicle {
             name: spec.name.unwrap_or_else(|| default_name.to_string()),
             description: spec.description,
@@ -157,6 +224,7 @@ impl Vehicle {
             fuel,
             requirements: spec.requirements,
             mass,
+            grid_ghg_g_per_kwh,
         })
     }
 
@@ -229,34 +297,73 @@ impl Vehicle {
 }
 
 fn build_powertrain(spec: &VehicleSpec) -> Result<Powertrain> {
-    match (&spec.engine, &spec.transmission) {
-        (None, None) => Ok(Powertrain::Glider),
-        (Some(engine_spec), Some(transmission_spec)) => {
-            let engine = engine_spec.build()?;
-            let gearbox = transmission_spec.build()?;
-            require_non_negative("engine.accessory_w", engine_spec.accessory_w)?;
-            Ok(Powertrain::Conventional(Box::new(Conventional {
-                launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
-                engine,
-                gearbox,
-                accessory_w: engine_spec.accessory_w,
-                control: ConventionalControl {
-                    shift: spec.simulation.shift,
-                    idle_fuel: spec.simulation.idle_fuel,
-                    fuel_cutoff: spec.simulation.fuel_cutoff,
-                    min_in_gear_radps: spec.simulation.min_rpm_in_gear_rpm * RADPS_PER_RPM,
-                },
-            })))
-        }
-        (Some(_), None) => Err(Error::invalid(
-            "transmission",
-            "an engine needs a [transmission] table",
+    match (&spec.engine, &spec.motor, &spec.transmission) {
+        (None, None, None) => Ok(Powertrain::Glider),
+        (Some(engine), None, Some(transmission)) => build_conventional(spec, engine, transmission),
+        (None, Some(motor), Some(transmission)) => build_electric(spec, motor, transmission),
+        (Some(_), Some(_), _) => Err(Error::invalid(
+            "motor",
+            "engine + motor (parallel hybrid) is not supported yet",
         )),
-        (None, Some(_)) => Err(Error::invalid(
-            "engine",
-            "a [transmission] needs an [engine] (or a motor)",
+        (_, _, None) => Err(Error::invalid(
+            "transmission",
+            "an engine or motor needs a [transmission] table",
+        )),
+        (None, None, Some(_)) => Err(Error::invalid(
+            "transmission",
+            "a [transmission] needs an [engine] or a [motor]",
         )),
     }
+}
+
+fn build_conventional(
+    spec: &VehicleSpec,
+    engine_spec: &EngineSpec,
+    transmission: &TransmissionSpec,
+) -> Result<Powertrain> {
+    let engine = engine_spec.build()?;
+    let gearbox = transmission.build()?;
+    require_non_negative("engine.accessory_w", engine_spec.accessory_w)?;
+    Ok(Powertrain::Conventional(Box::new(Conventional {
+        launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
+        engine,
+        gearbox,
+        accessory_w: engine_spec.accessory_w,
+        control: ConventionalControl {
+            shift: spec.simulation.shift,
+            idle_fuel: spec.simulation.idle_fuel,
+            fuel_cutoff: spec.simulation.fuel_cutoff,
+            min_in_gear_radps: spec.simulation.min_rpm_in_gear_rpm * RADPS_PER_RPM,
+        },
+    })))
+}
+
+fn build_electric(
+    spec: &VehicleSpec,
+    motor: &MotorSpec,
+    transmission: &TransmissionSpec,
+) -> Result<Powertrain> {
+    let battery_spec = spec
+        .battery
+        .as_ref()
+        .ok_or_else(|| Error::invalid("battery", "an electric vehicle needs a [battery] table"))?;
+    let reduction = transmission.build()?;
+    if reduction.gear_count() != 1 {
+        return Err(Error::invalid(
+            "transmission",
+            "an electric vehicle needs a single reduction (`ratio`), not `gears`",
+        ));
+    }
+    Ok(Powertrain::Electric(Box::new(Electric {
+        motor: motor.build()?,
+        reduction,
+        battery: battery_spec.build(Path::new("."))?,
+        window: SocWindow {
+            min: battery_spec.soc_min,
+            max: battery_spec.soc_max,
+        },
+        electrical: spec.electrical.settings()?,
+    })))
 }
 
 fn mass_breakdown(spec: &VehicleSpec, powertrain: &Powertrain, fuel: &Fuel) -> MassBreakdown {
@@ -265,17 +372,27 @@ fn mass_breakdown(spec: &VehicleSpec, powertrain: &Powertrain, fuel: &Fuel) -> M
         extra: spec.extra_mass_kg,
         ..MassBreakdown::default()
     };
-    if let Powertrain::Conventional(c) = powertrain {
-        mass.engine = Some(c.engine.mass_kg());
-        mass.transmission = Some(c.gearbox.mass_kg());
-        mass.fuel = fuel.fuel_in_test_mass.then(|| fuel.tank_mass_kg());
+    match powertrain {
+        Powertrain::Conventional(c) => {
+            mass.engine = Some(c.engine.mass_kg());
+            mass.transmission = Some(c.gearbox.mass_kg());
+            mass.fuel = fuel.fuel_in_test_mass.then(|| fuel.tank_mass_kg());
+        }
+        Powertrain::Electric(e) => {
+            mass.motor = Some(e.motor.mass_kg());
+            mass.transmission = Some(e.reduction.mass_kg());
+            mass.battery = Some(e.battery.mass_kg());
+        }
+        Powertrain::Glider => {}
     }
-    mass.test = mass.glider
-        + mass.extra
-        + [mass.engine, mass.transmission, mass.fuel]
-            .iter()
-            .flatten()
-            .sum::<f64>();
+    let components = [
+        mass.engine,
+        mass.transmission,
+        mass.fuel,
+        mass.motor,
+        mass.battery,
+    ];
+    mass.test = mass.glider + mass.extra + components.iter().flatten().sum::<f64>();
     mass
 }
 

@@ -56,6 +56,7 @@ pub fn run(args: &MapArgs) -> anyhow::Result<String> {
     let vehicle = Vehicle::from_file(&args.vehicle)?;
     let points = match &vehicle.powertrain {
         Powertrain::Conventional(c) => efficiency_map(&c.engine, args.speeds, args.torques),
+        Powertrain::Electric(e) => efficiency_map(&e.motor, args.speeds, args.torques),
         _ => bail!("{}: has no engine or motor to map", args.vehicle.display()),
     };
     let text = csv_text(&HEADER, &rows(&points))?;

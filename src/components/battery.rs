@@ -66,6 +66,11 @@ pub trait Battery {
     /// Outside the tables' SOC range their end values hold; keeping the SOC
     /// in its window is the caller's job. Does not allocate or fail.
     fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep;
+
+    /// Largest discharge and charge terminal powers (both ≥ 0) over a step
+    /// of `dt_s` from `soc` that respect the electrical limits and keep the
+    /// SOC within [`soc_min`, `soc_max`], W.
+    fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64);
 }
 
 /// The outcome of a battery step.
@@ -238,7 +243,7 @@ impl CellPack {
 /// Terminal power V_oc·I − I²R at current `current_a`, W.
 #[inline]
 fn power_at_current(v_oc: f64, r_ohm: f64, current_a: f64) -> f64 {
-    current_a.mul_add(-current_a * r_ohm, v_oc * current_a)
+    v_oc * current_a - current_a * current_a * r_ohm
 }
 
 /// The smaller root of R·I² − V_oc·I + P = 0, A (cancellation-free form).
@@ -299,6 +304,25 @@ impl Battery for CellPack {
             self.charge_resistance_ohm(soc),
         );
         -power_at_current(v_oc, r_ohm, -self.charge_limit_a(v_oc, r_ohm))
+    }
+
+    fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64) {
+        let v_oc = self.open_circuit_voltage_v(soc);
+        let coulombs_per_s = self.capacity_c / dt_s;
+        let (r_dis, r_chg) = (
+            self.discharge_resistance_ohm(soc),
+            self.charge_resistance_ohm(soc),
+        );
+        let discharge_a = self
+            .discharge_limit_a(v_oc, r_dis)
+            .min(((soc - soc_min) * coulombs_per_s).max(0.0));
+        let charge_a = self
+            .charge_limit_a(v_oc, r_chg)
+            .min(((soc_max - soc) * coulombs_per_s).max(0.0));
+        (
+            power_at_current(v_oc, r_dis, discharge_a),
+            -power_at_current(v_oc, r_chg, -charge_a),
+        )
     }
 
     fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep {

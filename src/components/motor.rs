@@ -55,6 +55,9 @@ pub trait Motor {
     /// Mass of the machine with its inverter, kg.
     fn mass_kg(&self) -> f64;
 
+    /// The machine's affine power lines at `speed_radps` (≤ ω_max).
+    fn speed_line(&self, speed_radps: f64) -> MotorSpeedLine;
+
     /// Efficiency at a point: P_mech/P_el motoring, P_el/P_mech generating;
     /// `None` at zero speed or torque and outside the envelope. At small
     /// generating torques it can be ≤ 0 (the losses exceed the shaft power).
@@ -98,6 +101,49 @@ pub trait Motor {
             }
         }
         best
+    }
+}
+
+/// A machine at one speed: electrical power is affine in torque on each
+/// branch, P_el = (T + T_loss)·ω/e motoring (T ≥ 0) and (e·T + T_loss)·ω
+/// generating (T < 0), with T_loss = 2V_r·p_loss.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorSpeedLine {
+    /// Shaft speed, rad/s.
+    pub speed_radps: f64,
+    /// Torque envelope magnitude, N·m.
+    pub max_torque_nm: f64,
+    /// Loss torque T_loss = 2V_r·p_loss, N·m.
+    pub loss_torque_nm: f64,
+    /// Internal efficiency e.
+    pub e: f64,
+}
+
+impl MotorSpeedLine {
+    /// Electrical power at shaft torque `torque_nm`, W (< 0 charging).
+    #[inline]
+    pub fn electrical_power_w(&self, torque_nm: f64) -> f64 {
+        if torque_nm >= 0.0 {
+            (torque_nm + self.loss_torque_nm) * self.speed_radps / self.e
+        } else {
+            (self.e * torque_nm + self.loss_torque_nm) * self.speed_radps
+        }
+    }
+
+    /// The shaft torque whose electrical power is `power_w`, N·m: the
+    /// motoring branch down to T = 0, the generating branch below; powers in
+    /// the gap at the kink map to T = 0. Not clamped to the envelope.
+    #[inline]
+    pub fn torque_for_power_nm(&self, power_w: f64) -> f64 {
+        if self.speed_radps <= 0.0 {
+            return 0.0;
+        }
+        let per_speed = power_w / self.speed_radps;
+        let motoring = per_speed * self.e - self.loss_torque_nm;
+        if motoring >= 0.0 {
+            return motoring;
+        }
+        ((per_speed - self.loss_torque_nm) / self.e).min(0.0)
     }
 }
 
@@ -257,14 +303,18 @@ impl WillansMotor {
 impl Motor for WillansMotor {
     #[inline]
     fn electrical_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        self.speed_line(speed_radps).electrical_power_w(torque_nm)
+    }
+
+    #[inline]
+    fn speed_line(&self, speed_radps: f64) -> MotorSpeedLine {
         let (e, p_loss_pa) = self.coefficients_at(speed_radps);
-        let p_me_pa = torque_nm / self.two_rotor_volume_m3;
-        let p_el_pa = if torque_nm >= 0.0 {
-            (p_me_pa + p_loss_pa) / e
-        } else {
-            e * p_me_pa + p_loss_pa
-        };
-        p_el_pa * self.two_rotor_volume_m3 * speed_radps
+        MotorSpeedLine {
+            speed_radps,
+            max_torque_nm: self.max_torque_nm(speed_radps),
+            loss_torque_nm: p_loss_pa * self.two_rotor_volume_m3,
+            e,
+        }
     }
 
     #[inline]
@@ -469,5 +519,19 @@ mod tests {
         assert_eq!(spec, bosch_img_spec());
         let unknown = format!("{text}torque_nm = 1.0\n");
         assert!(toml::from_str::<MotorSpec>(&unknown).is_err());
+    }
+
+    #[test]
+    fn torque_for_power_inverts_both_branches() {
+        let motor = bosch_img();
+        let line = motor.speed_line(300.0);
+        for torque in [150.0, 20.0, 0.0, -30.0, -200.0] {
+            let power = line.electrical_power_w(torque);
+            assert!(
+                (line.torque_for_power_nm(power) - torque).abs() < 1e-9,
+                "{torque}"
+            );
+            assert!((motor.electrical_power_w(300.0, torque) - power).abs() < 1e-9);
+        }
     }
 }

@@ -333,13 +333,13 @@ impl Conventional {
     }
 
     /// Runs a cycle at test mass `mass_kg`, calling `observe` on every step
-    /// (pass `|_, _, _| {}` for no trace).
+    /// (step, kind, wheel force in N, served; pass `|_, _, _, _| {}` for no trace).
     pub fn run_cycle(
         &self,
         forces: &CycleForces,
         mass_kg: f64,
         r_w: f64,
-        mut observe: impl FnMut(&Step, StepKind, &EngineStep),
+        mut observe: impl FnMut(&Step, StepKind, f64, &EngineStep),
     ) -> ConventionalTotals {
         let kin = forces.kinematics();
         let scheme = kin.scheme();
@@ -349,7 +349,7 @@ impl Conventional {
             let kind = scheme.classify(step, force_n * step.speed_mps);
             let served = self.serve(kind, step, force_n, r_w);
             totals.add(kind, step, &served, force_n, self.gearbox.efficiency());
-            observe(step, kind, &served);
+            observe(step, kind, force_n, &served);
         }
         totals
     }

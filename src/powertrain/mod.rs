@@ -2,10 +2,12 @@
 //! One file per architecture; the [`Powertrain`] enum dispatches statically.
 
 pub mod conventional;
+pub mod electric;
 
 pub use conventional::{
     Conventional, ConventionalControl, ConventionalTotals, EngineStep, TraceMisses,
 };
+pub use electric::{Electric, ElectricStep, ElectricTotals, ElectricalSettings, SocWindow};
 
 /// The powertrain of a vehicle.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,4 +17,6 @@ pub enum Powertrain {
     Glider,
     /// Engine, clutch and stepped gearbox.
     Conventional(Box<Conventional>),
+    /// Motor, single reduction and battery.
+    Electric(Box<Electric>),
 }

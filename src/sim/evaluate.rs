@@ -1,4 +1,4 @@
-//! Whole-vehicle evaluation: performance (§9), cycle energy (§7) with the
+//! Whole-vehicle evaluation: performance (§9), cycle energy (§7, §13) with the
 //! 4-cycle weighting (§10) and the requirement checks (§15), as one report.
 
 use serde::Serialize;
@@ -6,30 +6,44 @@ use serde::Serialize;
 use crate::components::transmission::Transmission;
 use crate::components::CycleForces;
 use crate::error::Result;
-use crate::kinematics::Kinematics;
 use crate::kinematics::Scheme;
 use crate::metrics::{
     mpg_from_l_per_100km, weighted_range, weighted_sum, RequirementCheck, RequirementValues,
 };
-use crate::powertrain::{Conventional, ConventionalTotals, Powertrain};
+use crate::powertrain::{Conventional, Electric, Powertrain, TraceMisses};
 use crate::sim::performance::{self, Performance};
 use crate::sim::PreparedCycle;
+use crate::units::wh_per_km;
 use crate::vehicle::{MassBreakdown, Vehicle};
+
+/// Cycle passes after which a range test gives up (a vehicle that gains charge).
+const MAX_RANGE_PASSES: usize = 2000;
 
 /// Results of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CycleReport {
     /// Distance, km.
     pub distance_km: f64,
+    /// Total energy: fuel + AC electricity, Wh/km.
+    pub energy_wh_per_km: f64,
+    /// WTW GHG, g CO2e/km.
+    pub ghg_g_per_km: f64,
+    /// Range (full tank, or the §13 range test), km.
+    pub range_km: f64,
     /// Fuel figures (vehicles with an engine).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub fuel: Option<FuelCycleReport>,
+    /// Electricity figures (vehicles with a battery).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub electric: Option<ElectricCycleReport>,
     /// Steps the powertrain could not follow.
     pub trace_miss_steps: usize,
     /// Energy not delivered at the wheels on those steps, Wh.
     pub trace_miss_energy_wh: f64,
     /// Largest power deficit at the wheels, kW.
     pub trace_miss_max_deficit_kw: f64,
+    /// Whether no step needed a machine beyond its speed limit.
+    pub drivable: bool,
 }
 
 /// Fuel results of one cycle.
@@ -45,14 +59,30 @@ pub struct FuelCycleReport {
     pub fuel_l_per_100km: f64,
     /// US mpg.
     pub mpg: f64,
-    /// WTW GHG, g CO2e/km.
-    pub ghg_g_per_km: f64,
     /// Fuelled shaft work (accessories and slip included) over fuel energy.
     pub engine_mean_efficiency: f64,
-    /// Range on a full tank, km.
-    pub range_km: f64,
     /// Share of propulsion time in each gear, %.
     pub gear_share_pct: Vec<f64>,
+    /// Fuelled shaft work per distance, Wh/km (for weighting the efficiency).
+    #[serde(skip)]
+    pub shaft_wh_per_km: f64,
+}
+
+/// Electricity results of one cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ElectricCycleReport {
+    /// Net chemical energy drawn from the cells, Wh/km.
+    pub electricity_dc_wh_per_km: f64,
+    /// The same at the wall (DC / charger efficiency), Wh/km.
+    pub electricity_ac_wh_per_km: f64,
+    /// SOC at the start of the pass.
+    pub soc_start: f64,
+    /// SOC at the end of the pass.
+    pub soc_end: f64,
+    /// Steps that needed the motor above its maximum speed.
+    pub over_speed_steps: usize,
+    /// Steps limited by the battery.
+    pub battery_limited_steps: usize,
 }
 
 /// The 4-cycle weighted figures.
@@ -60,18 +90,38 @@ pub struct FuelCycleReport {
 pub struct WeightedReport {
     /// Total energy (fuel + AC electricity), Wh/km.
     pub energy_wh_per_km: f64,
+    /// WTW GHG, g CO2e/km.
+    pub ghg_g_per_km: f64,
+    /// 1/Σ(w/range), km.
+    pub range_km: f64,
+    /// Fuel figures.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub fuel: Option<WeightedFuel>,
+    /// Electricity figures.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub electric: Option<WeightedElectric>,
+}
+
+/// Weighted fuel figures.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WeightedFuel {
     /// Fuel energy, Wh/km.
     pub fuel_wh_per_km: f64,
     /// L/100 km.
     pub fuel_l_per_100km: f64,
     /// US mpg from the weighted consumption.
     pub mpg: f64,
-    /// WTW GHG, g CO2e/km.
-    pub ghg_g_per_km: f64,
     /// Ratio of weighted shaft and fuel energies.
     pub engine_mean_efficiency: f64,
-    /// 1/Σ(w/range), km.
-    pub range_km: f64,
+}
+
+/// Weighted electricity figures.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WeightedElectric {
+    /// DC (chemical) electricity, Wh/km.
+    pub electricity_dc_wh_per_km: f64,
+    /// AC (wall) electricity, Wh/km.
+    pub electricity_ac_wh_per_km: f64,
 }
 
 /// Everything `pevsize simulate` reports about a vehicle.
@@ -97,12 +147,6 @@ pub struct VehicleReport {
     pub warnings: Vec<String>,
 }
 
-/// One cycle's raw totals with its preparation.
-struct CycleRun<'a> {
-    cycle: &'a PreparedCycle,
-    totals: ConventionalTotals,
-}
-
 impl Vehicle {
     /// Evaluates the vehicle over the 4-cycle prepared for its settings.
     pub fn evaluate(&self) -> Result<VehicleReport> {
@@ -112,141 +156,98 @@ impl Vehicle {
     /// Evaluates performance and `cycles` (weighted and checked against the
     /// requirements when every cycle carries a 4-cycle weight).
     pub fn evaluate_on(&self, cycles: &[PreparedCycle]) -> Result<VehicleReport> {
-        let mut report = VehicleReport {
+        let performance = self.performance();
+        let reports: Vec<(String, CycleReport)> = cycles
+            .iter()
+            .map(|cycle| (cycle.name.clone(), self.cycle_report(cycle)))
+            .collect();
+        let weighted = (!reports.is_empty() && cycles.iter().all(|c| c.weight > 0.0))
+            .then(|| weighted_report(cycles, &reports));
+        let requirements = weighted
+            .as_ref()
+            .map(|w| self.check_requirements(w, &performance));
+        Ok(VehicleReport {
             vehicle: self.name.clone(),
             scheme: self.simulation.scheme,
             mass_kg: self.mass,
-            performance: self.performance(),
-            cycles: Vec::new(),
-            weighted: None,
-            requirements: None,
+            performance,
+            cycles: reports,
+            weighted,
+            requirements,
             warnings: self.warnings(),
-        };
-        if let Powertrain::Conventional(conventional) = &self.powertrain {
-            let runs: Vec<CycleRun> = cycles
-                .iter()
-                .map(|cycle| CycleRun {
-                    cycle,
-                    totals: self.run_conventional(conventional, &cycle.kinematics),
-                })
-                .collect();
-            report.cycles = runs
-                .iter()
-                .map(|r| {
-                    (
-                        r.cycle.name.clone(),
-                        self.conventional_cycle_report(conventional, r),
-                    )
-                })
-                .collect();
-            if cycles.iter().all(|c| c.weight > 0.0) {
-                let weighted = self.weighted_report(&runs, &report.cycles);
-                report.requirements = Some(self.check_requirements(&weighted, &report.performance));
-                report.weighted = Some(weighted);
-            }
-        }
-        Ok(report)
+        })
     }
 
     /// Wide-open-throttle performance of the powertrain (zeros for a glider).
     pub fn performance(&self) -> Performance {
         let test = self.performance_test();
+        let mass = self.test_mass_kg();
         match &self.powertrain {
             Powertrain::Conventional(c) => {
-                performance::evaluate(c.as_ref(), &self.glider, self.test_mass_kg(), &test)
+                performance::evaluate(c.as_ref(), &self.glider, mass, &test)
             }
-            Powertrain::Glider => Performance {
-                accel_0_60_mph_s: None,
-                accel_0_100_kph_s: None,
-                passing_50_70_mph_s: None,
-                top_speed_kph: 0.0,
-                gradeability_60mph_pct: 0.0,
-                sustained_grade_gvwr_pct: 0.0,
-            },
+            Powertrain::Electric(e) => performance::evaluate(e.as_ref(), &self.glider, mass, &test),
+            Powertrain::Glider => Performance::default(),
         }
     }
 
-    fn run_conventional(
-        &self,
-        conventional: &Conventional,
-        kinematics: &std::sync::Arc<Kinematics>,
-    ) -> ConventionalTotals {
-        let forces = CycleForces::new(kinematics.clone(), &self.glider);
-        conventional.run_cycle(
-            &forces,
-            self.test_mass_kg(),
-            self.glider.wheel_radius_m,
-            |_, _, _| {},
-        )
+    fn cycle_report(&self, cycle: &PreparedCycle) -> CycleReport {
+        let forces = CycleForces::new(cycle.kinematics.clone(), &self.glider);
+        match &self.powertrain {
+            Powertrain::Conventional(c) => self.conventional_cycle(c, &forces),
+            Powertrain::Electric(e) => self.electric_cycle(e, &forces),
+            Powertrain::Glider => CycleReport::empty(forces.kinematics().distance_m()),
+        }
     }
 
-    fn conventional_cycle_report(
-        &self,
-        conventional: &Conventional,
-        run: &CycleRun,
-    ) -> CycleReport {
-        let t = &run.totals;
-        let distance_m = run.cycle.kinematics.distance_m();
+    fn conventional_cycle(&self, conventional: &Conventional, forces: &CycleForces) -> CycleReport {
+        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
+        let t = conventional.run_cycle(forces, mass, r_w, |_, _, _, _| {});
+        let distance_m = forces.kinematics().distance_m();
         let fuel = self.fuel.use_over(t.fuel_j, distance_m);
         let propulsion_s: f64 = t.gear_time_s.iter().sum();
         let gears = conventional.gearbox.gear_count();
         CycleReport {
-            distance_km: distance_m / 1000.0,
+            energy_wh_per_km: fuel.fuel_wh_per_km,
+            ghg_g_per_km: fuel.ghg_g_per_km,
+            range_km: fuel.range_km,
             fuel: Some(FuelCycleReport {
                 fuel_kg: fuel.fuel_kg,
                 fuel_l: fuel.fuel_l,
                 fuel_wh_per_km: fuel.fuel_wh_per_km,
                 fuel_l_per_100km: fuel.fuel_l_per_100km,
                 mpg: fuel.mpg,
-                ghg_g_per_km: fuel.ghg_g_per_km,
                 engine_mean_efficiency: t.shaft_j / t.fuel_j,
-                range_km: fuel.range_km,
                 gear_share_pct: t.gear_time_s[..gears]
                     .iter()
                     .map(|s| 100.0 * s / propulsion_s)
                     .collect(),
+                shaft_wh_per_km: wh_per_km(t.shaft_j, distance_m),
             }),
-            trace_miss_steps: t.misses.steps,
-            trace_miss_energy_wh: t.misses.energy_j / 3600.0,
-            trace_miss_max_deficit_kw: t.misses.max_deficit_w / 1000.0,
+            ..CycleReport::empty(distance_m).with_misses(&t.misses, true)
         }
     }
 
-    fn weighted_report(
-        &self,
-        runs: &[CycleRun],
-        reports: &[(String, CycleReport)],
-    ) -> WeightedReport {
-        let fuel_of = |r: &CycleReport| {
-            r.fuel
-                .clone()
-                .expect("conventional cycles carry fuel figures")
-        };
-        let per = |get: fn(&FuelCycleReport) -> f64| {
-            weighted_sum(
-                runs.iter()
-                    .zip(reports)
-                    .map(|(run, (_, r))| (run.cycle.weight, get(&fuel_of(r)))),
-            )
-        };
-        let shaft_wh_per_km = weighted_sum(runs.iter().map(|run| {
-            let km = run.cycle.kinematics.distance_m() / 1000.0;
-            (run.cycle.weight, run.totals.shaft_j / 3600.0 / km)
-        }));
-        let fuel_wh_per_km = per(|f| f.fuel_wh_per_km);
-        let fuel_l_per_100km = per(|f| f.fuel_l_per_100km);
-        WeightedReport {
-            energy_wh_per_km: fuel_wh_per_km,
-            fuel_wh_per_km,
-            fuel_l_per_100km,
-            mpg: mpg_from_l_per_100km(fuel_l_per_100km),
-            ghg_g_per_km: per(|f| f.ghg_g_per_km),
-            engine_mean_efficiency: shaft_wh_per_km / fuel_wh_per_km,
-            range_km: weighted_range(
-                runs.iter()
-                    .zip(reports)
-                    .map(|(run, (_, r))| (run.cycle.weight, fuel_of(r).range_km)),
-            ),
+    fn electric_cycle(&self, electric: &Electric, forces: &CycleForces) -> CycleReport {
+        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
+        let soc_start = electric.window.max;
+        let t = electric.run_cycle(forces, mass, r_w, soc_start, |_, _, _, _| {});
+        let distance_m = forces.kinematics().distance_m();
+        let dc = wh_per_km(t.chemical_j, distance_m);
+        let ac = dc / electric.electrical.charger_efficiency;
+        CycleReport {
+            energy_wh_per_km: ac,
+            ghg_g_per_km: ac * self.grid_ghg_g_per_kwh / 1000.0,
+            range_km: electric.range_m(forces, mass, r_w, MAX_RANGE_PASSES) / 1000.0,
+            electric: Some(ElectricCycleReport {
+                electricity_dc_wh_per_km: dc,
+                electricity_ac_wh_per_km: ac,
+                soc_start,
+                soc_end: t.soc_end,
+                over_speed_steps: t.over_speed_steps,
+                battery_limited_steps: t.battery_limited_steps,
+            }),
+            ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0)
         }
     }
 
@@ -268,5 +269,68 @@ impl Vehicle {
             .iter()
             .map(|(name, check)| (name.to_string(), *check))
             .collect()
+    }
+}
+
+impl CycleReport {
+    fn empty(distance_m: f64) -> Self {
+        CycleReport {
+            distance_km: distance_m / 1000.0,
+            energy_wh_per_km: 0.0,
+            ghg_g_per_km: 0.0,
+            range_km: 0.0,
+            fuel: None,
+            electric: None,
+            trace_miss_steps: 0,
+            trace_miss_energy_wh: 0.0,
+            trace_miss_max_deficit_kw: 0.0,
+            drivable: true,
+        }
+    }
+
+    fn with_misses(mut self, misses: &TraceMisses, drivable: bool) -> Self {
+        self.trace_miss_steps = misses.steps;
+        self.trace_miss_energy_wh = misses.energy_j / 3600.0;
+        self.trace_miss_max_deficit_kw = misses.max_deficit_w / 1000.0;
+        self.drivable = drivable;
+        self
+    }
+}
+
+/// The 4-cycle weighting of per-cycle reports (MODEL.md §10).
+fn weighted_report(cycles: &[PreparedCycle], reports: &[(String, CycleReport)]) -> WeightedReport {
+    let pairs = || {
+        cycles
+            .iter()
+            .map(|c| c.weight)
+            .zip(reports.iter().map(|(_, r)| r))
+    };
+    let sum = |get: &dyn Fn(&CycleReport) -> f64| weighted_sum(pairs().map(|(w, r)| (w, get(r))));
+    let fuel_sum = |get: fn(&FuelCycleReport) -> f64| sum(&|r| r.fuel.as_ref().map_or(0.0, get));
+    let fuel = reports.iter().all(|(_, r)| r.fuel.is_some()).then(|| {
+        let fuel_wh_per_km = fuel_sum(|f| f.fuel_wh_per_km);
+        let fuel_l_per_100km = fuel_sum(|f| f.fuel_l_per_100km);
+        WeightedFuel {
+            fuel_wh_per_km,
+            fuel_l_per_100km,
+            mpg: mpg_from_l_per_100km(fuel_l_per_100km),
+            engine_mean_efficiency: fuel_sum(|f| f.shaft_wh_per_km) / fuel_wh_per_km,
+        }
+    });
+    let electric_sum =
+        |get: fn(&ElectricCycleReport) -> f64| sum(&|r| r.electric.as_ref().map_or(0.0, get));
+    let electric = reports
+        .iter()
+        .all(|(_, r)| r.electric.is_some())
+        .then(|| WeightedElectric {
+            electricity_dc_wh_per_km: electric_sum(|e| e.electricity_dc_wh_per_km),
+            electricity_ac_wh_per_km: electric_sum(|e| e.electricity_ac_wh_per_km),
+        });
+    WeightedReport {
+        energy_wh_per_km: sum(&|r| r.energy_wh_per_km),
+        ghg_g_per_km: sum(&|r| r.ghg_g_per_km),
+        range_km: weighted_range(pairs().map(|(w, r)| (w, r.range_km))),
+        fuel,
+        electric,
     }
 }

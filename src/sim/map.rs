@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::components::engine::{Engine, WillansEngine};
+use crate::components::motor::{Motor, WillansMotor};
 use crate::units::RADPS_PER_RPM;
 
 /// A machine whose efficiency can be mapped (driving quadrant).
@@ -41,6 +42,25 @@ impl Mappable for WillansEngine {
 
     fn map_input_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
         self.fuel_power_w(speed_radps, torque_nm)
+    }
+}
+
+impl Mappable for WillansMotor {
+    /// From 1 % of ω_max (the model's efficiency is 0/0 at standstill) to ω_max.
+    fn map_speed_range_radps(&self) -> (f64, f64) {
+        (0.01 * self.max_speed_radps(), self.max_speed_radps())
+    }
+
+    fn key_speeds_radps(&self) -> Vec<f64> {
+        vec![self.base_speed_radps(), self.peak_efficiency().speed_radps]
+    }
+
+    fn map_max_torque_nm(&self, speed_radps: f64) -> f64 {
+        self.max_torque_nm(speed_radps)
+    }
+
+    fn map_input_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        self.electrical_power_w(speed_radps, torque_nm)
     }
 }
 

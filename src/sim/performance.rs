@@ -54,7 +54,7 @@ impl Default for PerformanceTest {
 }
 
 /// Performance results; times are `None` when the speed is never reached.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Performance {
     /// 0–60 mph, s.
     pub accel_0_60_mph_s: Option<f64>,

@@ -224,7 +224,7 @@ fn energy_balances_on_every_cycle_and_setting() {
                 &forces,
                 car.test_mass_kg(),
                 car.glider.wheel_radius_m,
-                |_, _, _| {},
+                |_, _, _, _| {},
             );
             let parts = t.wheel_j + t.driveline_loss_j + t.slip_j + t.accessory_j;
             assert_rel(

@@ -4,6 +4,7 @@
 mod cli;
 mod common;
 mod conventional;
+mod electric;
 mod files;
 mod kinematics_props;
 mod wheels_golden;

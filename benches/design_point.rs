@@ -7,6 +7,8 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use pevsize::components::CycleForces;
+use pevsize::powertrain::control::Minimiser;
+use pevsize::powertrain::parallel::CycleRun;
 use pevsize::powertrain::Powertrain;
 use pevsize::sim::wheels::WheelSums;
 use pevsize::Vehicle;
@@ -79,6 +81,31 @@ fn design_point(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
+    let phev = load("phev.toml");
+    let phev_forces = prepared(&phev);
+    let Powertrain::Parallel(hybrid) = &phev.powertrain else {
+        unreachable!()
+    };
+    let run = CycleRun {
+        mass_kg: phev.test_mass_kg(),
+        wheel_radius_m: r_w,
+        soc_start: hybrid.hybrid.cs_soc_target,
+        stop_soc: None,
+        engine_on: false,
+    };
+    per_step.bench_function("hybrid_phev_ecms_cs", |b| {
+        b.iter(|| {
+            phev_forces
+                .iter()
+                .map(|f| {
+                    let mut ecms = hybrid.cs_controller(2.5, Minimiser::FewCandidates);
+                    hybrid
+                        .run_cycle(f, black_box(&run), &mut ecms, |_, _, _, _| {})
+                        .fuel_j
+                })
+                .sum::<f64>()
+        })
+    });
     per_step.finish();
 
     let cycles = hrv.four_cycle().unwrap();
@@ -91,6 +118,9 @@ fn design_point(c: &mut Criterion) {
     });
     whole.bench_function("electric_bev_evaluate", |b| {
         b.iter(|| black_box(&bev).evaluate_on(&cycles).unwrap())
+    });
+    whole.bench_function("hybrid_phev_evaluate", |b| {
+        b.iter(|| black_box(&phev).evaluate_on(&cycles).unwrap())
     });
     whole.finish();
 }

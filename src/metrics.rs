@@ -106,6 +106,17 @@ pub fn weighted_range(pairs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
     1.0 / pairs.into_iter().map(|(w, range)| w / range).sum::<f64>()
 }
 
+/// SAE J2841 fleet utility factor of a charge-depleting distance (MODEL.md §10).
+pub fn utility_factor(distance_km: f64) -> f64 {
+    const C: [f64; 6] = [10.52, -7.282, -26.37, 79.08, -77.36, 26.07];
+    const NORM_MI: f64 = 399.9;
+    let x = distance_km * 1000.0 / M_PER_MILE / NORM_MI;
+    let (sum, _) = C.iter().fold((0.0, 1.0), |(sum, power), c| {
+        (sum + c * power * x, power * x)
+    });
+    1.0 - (-sum).exp()
+}
+
 /// `[requirements]`: the EcoCAR targets (MODEL.md §15), each optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -277,6 +288,16 @@ mod tests {
         assert!((u.fuel_l_per_100km - 10.0).abs() < 1e-12);
         assert!((u.range_km - 378.5).abs() < 1e-9);
         assert!((u.ghg_g_per_km - u.fuel_wh_per_km * 0.334).abs() < 1e-12);
+    }
+
+    #[test]
+    fn utility_factors_match_model_md_10() {
+        let km = |mi: f64| mi * M_PER_MILE / 1000.0;
+        assert!((utility_factor(km(10.0)) - 0.228).abs() < 5e-4);
+        assert!((utility_factor(km(40.0)) - 0.617).abs() < 5e-4);
+        assert!((utility_factor(km(100.0)) - 0.865).abs() < 5e-4);
+        assert!((utility_factor(52.604) - 0.5507).abs() < 5e-5);
+        assert_eq!(utility_factor(0.0), 0.0);
     }
 
     #[test]

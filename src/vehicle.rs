@@ -14,6 +14,8 @@ use crate::config;
 use crate::error::{require_non_negative, require_positive, Error, Result};
 use crate::kinematics::Scheme;
 use crate::metrics::{Fuel, Requirements};
+use crate::powertrain::control::{ControlSettings, Strategy};
+use crate::powertrain::parallel::{HybridSettings, Parallel};
 use crate::powertrain::{
     Conventional, ConventionalControl, Electric, ElectricalSettings, Powertrain, SocWindow,
 };
@@ -84,6 +86,8 @@ struct VehicleSpec {
     #[serde(default)]
     electrical: ElectricalSpec,
     #[serde(default)]
+    hybrid: HybridSpec,
+    #[serde(default)]
     requirements: Requirements,
     /// Declared extra mass, kg.
     #[serde(default)]
@@ -139,6 +143,75 @@ impl ElectricalSpec {
             regen_share: self.regen_share,
             charger_efficiency: self.charger_efficiency,
         })
+    }
+}
+
+/// `[hybrid]`: test procedure and energy management of a parallel hybrid.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HybridSpec {
+    /// Charged from the grid: run the charge-depleting test.
+    pub plug_in: bool,
+    /// Charge-sustaining SOC target, fraction.
+    pub cs_soc_target: f64,
+    /// Charge-sustaining strategy.
+    pub strategy: Strategy,
+    /// ECMS base equivalence factor s₀ (fuel W per chemical W).
+    pub equivalence_factor: f64,
+    /// ECMS SOC feedback gain: s = s₀ + gain·(target − SOC).
+    pub soc_gain: f64,
+    /// Fuel energy charged per engine start, J.
+    pub start_fuel_j: f64,
+    /// Thermostat half band, fraction of SOC.
+    pub thermostat_band: f64,
+    /// Thermostat charging power while on, W.
+    pub thermostat_charge_w: f64,
+}
+
+impl Default for HybridSpec {
+    fn default() -> Self {
+        HybridSpec {
+            plug_in: true,
+            cs_soc_target: 0.30,
+            strategy: Strategy::Ecms,
+            equivalence_factor: 2.5,
+            soc_gain: 5.0,
+            start_fuel_j: 0.0,
+            thermostat_band: 0.03,
+            thermostat_charge_w: 10_000.0,
+        }
+    }
+}
+
+impl HybridSpec {
+    fn settings(&self, window: SocWindow) -> Result<(HybridSettings, ControlSettings)> {
+        if !(self.cs_soc_target > window.min && self.cs_soc_target < window.max) {
+            return Err(Error::invalid(
+                "hybrid.cs_soc_target",
+                format!(
+                    "must lie inside the SOC window ({}, {}), got {}",
+                    window.min, window.max, self.cs_soc_target
+                ),
+            ));
+        }
+        require_positive("hybrid.equivalence_factor", self.equivalence_factor)?;
+        require_non_negative("hybrid.soc_gain", self.soc_gain)?;
+        require_non_negative("hybrid.start_fuel_j", self.start_fuel_j)?;
+        require_positive("hybrid.thermostat_band", self.thermostat_band)?;
+        require_non_negative("hybrid.thermostat_charge_w", self.thermostat_charge_w)?;
+        let hybrid = HybridSettings {
+            plug_in: self.plug_in,
+            cs_soc_target: self.cs_soc_target,
+            start_fuel_j: self.start_fuel_j,
+        };
+        let control = ControlSettings {
+            strategy: self.strategy,
+            equivalence_factor: self.equivalence_factor,
+            soc_gain: self.soc_gain,
+            thermostat_band: self.thermostat_band,
+            thermostat_charge_w: self.thermostat_charge_w,
+        };
+        Ok((hybrid, control))
     }
 }
 
@@ -251,6 +324,21 @@ impl Vehicle {
         warnings
     }
 
+    /// Overrides a hybrid's charge-sustaining strategy; an error for other
+    /// powertrains.
+    pub fn with_strategy(mut self, strategy: Strategy) -> Result<Self> {
+        match &mut self.powertrain {
+            Powertrain::Parallel(p) => {
+                p.control.strategy = strategy;
+                Ok(self)
+            }
+            _ => Err(Error::invalid(
+                "hybrid.strategy",
+                "only a hybrid (engine + motor) has an energy-management strategy",
+            )),
+        }
+    }
+
     /// Overrides the discretisation scheme.
     pub fn with_scheme(mut self, scheme: Scheme) -> Self {
         self.simulation.scheme = scheme;
@@ -301,10 +389,9 @@ fn build_powertrain(spec: &VehicleSpec) -> Result<Powertrain> {
         (None, None, None) => Ok(Powertrain::Glider),
         (Some(engine), None, Some(transmission)) => build_conventional(spec, engine, transmission),
         (None, Some(motor), Some(transmission)) => build_electric(spec, motor, transmission),
-        (Some(_), Some(_), _) => Err(Error::invalid(
-            "motor",
-            "engine + motor (parallel hybrid) is not supported yet",
-        )),
+        (Some(engine), Some(motor), Some(transmission)) => {
+            build_parallel(spec, engine, motor, transmission)
+        }
         (_, _, None) => Err(Error::invalid(
             "transmission",
             "an engine or motor needs a [transmission] table",
@@ -343,10 +430,6 @@ fn build_electric(
     motor: &MotorSpec,
     transmission: &TransmissionSpec,
 ) -> Result<Powertrain> {
-    let battery_spec = spec
-        .battery
-        .as_ref()
-        .ok_or_else(|| Error::invalid("battery", "an electric vehicle needs a [battery] table"))?;
     let reduction = transmission.build()?;
     if reduction.gear_count() != 1 {
         return Err(Error::invalid(
@@ -354,15 +437,52 @@ fn build_electric(
             "an electric vehicle needs a single reduction (`ratio`), not `gears`",
         ));
     }
+    let (battery, window) = battery_of(spec)?;
     Ok(Powertrain::Electric(Box::new(Electric {
         motor: motor.build()?,
         reduction,
-        battery: battery_spec.build(Path::new("."))?,
-        window: SocWindow {
-            min: battery_spec.soc_min,
-            max: battery_spec.soc_max,
-        },
+        battery,
+        window,
         electrical: spec.electrical.settings()?,
+    })))
+}
+
+fn battery_of(spec: &VehicleSpec) -> Result<(crate::components::battery::CellPack, SocWindow)> {
+    let battery = spec.battery.as_ref().ok_or_else(|| {
+        Error::invalid("battery", "a vehicle with a motor needs a [battery] table")
+    })?;
+    let window = SocWindow {
+        min: battery.soc_min,
+        max: battery.soc_max,
+    };
+    Ok((battery.build(Path::new("."))?, window))
+}
+
+fn build_parallel(
+    spec: &VehicleSpec,
+    engine_spec: &EngineSpec,
+    motor: &MotorSpec,
+    transmission: &TransmissionSpec,
+) -> Result<Powertrain> {
+    let engine = engine_spec.build()?;
+    if engine_spec.accessory_w != 0.0 {
+        return Err(Error::invalid(
+            "engine.accessory_w",
+            "a hybrid's accessories are electrical: use [electrical] accessory_w",
+        ));
+    }
+    let (battery, window) = battery_of(spec)?;
+    let (hybrid, control) = spec.hybrid.settings(window)?;
+    Ok(Powertrain::Parallel(Box::new(Parallel {
+        launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
+        engine,
+        motor: motor.build()?,
+        gearbox: transmission.build()?,
+        battery,
+        window,
+        electrical: spec.electrical.settings()?,
+        hybrid,
+        control,
     })))
 }
 
@@ -382,6 +502,13 @@ fn mass_breakdown(spec: &VehicleSpec, powertrain: &Powertrain, fuel: &Fuel) -> M
             mass.motor = Some(e.motor.mass_kg());
             mass.transmission = Some(e.reduction.mass_kg());
             mass.battery = Some(e.battery.mass_kg());
+        }
+        Powertrain::Parallel(p) => {
+            mass.engine = Some(p.engine.mass_kg());
+            mass.motor = Some(p.motor.mass_kg());
+            mass.transmission = Some(p.gearbox.mass_kg());
+            mass.battery = Some(p.battery.mass_kg());
+            mass.fuel = fuel.fuel_in_test_mass.then(|| fuel.tank_mass_kg());
         }
         Powertrain::Glider => {}
     }

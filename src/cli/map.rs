@@ -21,6 +21,9 @@ pub struct MapArgs {
     /// Number of speeds in the grid (plus the peak speeds).
     #[arg(long, default_value_t = 60)]
     speeds: usize,
+    /// Map a hybrid's motor instead of its engine.
+    #[arg(long)]
+    motor: bool,
     /// Number of torque levels per speed, the last at full load.
     #[arg(long, default_value_t = 40)]
     torques: usize,
@@ -57,6 +60,10 @@ pub fn run(args: &MapArgs) -> anyhow::Result<String> {
     let points = match &vehicle.powertrain {
         Powertrain::Conventional(c) => efficiency_map(&c.engine, args.speeds, args.torques),
         Powertrain::Electric(e) => efficiency_map(&e.motor, args.speeds, args.torques),
+        Powertrain::Parallel(p) if args.motor => {
+            efficiency_map(&p.motor, args.speeds, args.torques)
+        }
+        Powertrain::Parallel(p) => efficiency_map(&p.engine, args.speeds, args.torques),
         _ => bail!("{}: has no engine or motor to map", args.vehicle.display()),
     };
     let text = csv_text(&HEADER, &rows(&points))?;

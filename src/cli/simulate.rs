@@ -7,6 +7,7 @@ use anyhow::Context;
 
 use super::output::{csv_text, fixed, json_text, text_table, Format};
 use pevsize::cycle::load_cycle;
+use pevsize::powertrain::control::Strategy;
 use pevsize::sim::evaluate::VehicleReport;
 use pevsize::sim::PreparedCycle;
 use pevsize::Vehicle;
@@ -22,14 +23,25 @@ pub struct SimulateArgs {
     /// Write the per-step trace of the cycle (--cycle, default udds505) here.
     #[arg(long, value_name = "OUT.csv")]
     trace: Option<PathBuf>,
+    /// Charge-sustaining strategy of a hybrid; overrides `[hybrid] strategy`.
+    #[arg(long, value_parser = parse_strategy)]
+    strategy: Option<Strategy>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
 }
 
+fn parse_strategy(text: &str) -> Result<Strategy, String> {
+    text.parse()
+        .map_err(|_| format!("expected ecms or thermostat, got `{text}`"))
+}
+
 /// Runs the simulation and renders it.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
-    let vehicle = Vehicle::from_file(&args.vehicle)?;
+    let mut vehicle = Vehicle::from_file(&args.vehicle)?;
+    if let Some(strategy) = args.strategy {
+        vehicle = vehicle.with_strategy(strategy).context("--strategy")?;
+    }
     let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
     let single = match &args.cycle {
         Some(name) => Some(PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?),

@@ -388,6 +388,13 @@ pub struct TraceMisses {
 }
 
 impl TraceMisses {
+    /// Adds the misses of another run.
+    pub fn merge(&mut self, other: &TraceMisses) {
+        self.steps += other.steps;
+        self.energy_j += other.energy_j;
+        self.max_deficit_w = self.max_deficit_w.max(other.max_deficit_w);
+    }
+
     /// Records a step short of `deficit_w` for `dt_s`.
     #[inline]
     pub fn record(&mut self, deficit_w: f64, dt_s: f64) {

@@ -1,8 +1,10 @@
 //! Powertrains: how a vehicle turns fuel and electricity into wheel work.
 //! One file per architecture; the [`Powertrain`] enum dispatches statically.
 
+pub mod control;
 pub mod conventional;
 pub mod electric;
+pub mod parallel;
 
 pub use conventional::{
     Conventional, ConventionalControl, ConventionalTotals, EngineStep, TraceMisses,
@@ -19,4 +21,6 @@ pub enum Powertrain {
     Conventional(Box<Conventional>),
     /// Motor, single reduction and battery.
     Electric(Box<Electric>),
+    /// Engine, clutch, motor, stepped gearbox and battery (P2).
+    Parallel(Box<parallel::Parallel>),
 }

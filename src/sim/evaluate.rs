@@ -10,7 +10,10 @@ use crate::kinematics::Scheme;
 use crate::metrics::{
     mpg_from_l_per_100km, weighted_range, weighted_sum, RequirementCheck, RequirementValues,
 };
+use crate::powertrain::control::Minimiser;
+use crate::powertrain::parallel::Parallel;
 use crate::powertrain::{Conventional, Electric, Powertrain, TraceMisses};
+use crate::sim::hybrid::{HybridCycleReport, UfInputs};
 use crate::sim::performance::{self, Performance};
 use crate::sim::PreparedCycle;
 use crate::units::wh_per_km;
@@ -36,6 +39,9 @@ pub struct CycleReport {
     /// Electricity figures (vehicles with a battery).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub electric: Option<ElectricCycleReport>,
+    /// Hybrid figures: CD and CS runs and their UF weighting.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub hybrid: Option<HybridCycleReport>,
     /// Steps the powertrain could not follow.
     pub trace_miss_steps: usize,
     /// Energy not delivered at the wheels on those steps, Wh.
@@ -100,6 +106,30 @@ pub struct WeightedReport {
     /// Electricity figures.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub electric: Option<WeightedElectric>,
+    /// Hybrid figures.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub hybrid: Option<WeightedHybrid>,
+}
+
+/// Weighted hybrid figures (4-cycle weights on the UF-weighted per-km values).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WeightedHybrid {
+    /// UF-weighted fuel, Wh/km.
+    pub uf_fuel_wh_per_km: f64,
+    /// UF-weighted DC electricity, Wh/km.
+    pub uf_electricity_dc_wh_per_km: f64,
+    /// UF-weighted AC electricity, Wh/km.
+    pub uf_electricity_ac_wh_per_km: f64,
+    /// UF-weighted total energy, Wh/km.
+    pub uf_total_wh_per_km: f64,
+    /// UF-weighted WTW GHG, g CO2e/km.
+    pub uf_ghg_g_per_km: f64,
+    /// CS fuel, Wh/km.
+    pub cs_fuel_wh_per_km: f64,
+    /// CS mpg from the weighted CS consumption.
+    pub cs_mpg: f64,
+    /// 1/Σ(w/total range), km.
+    pub total_range_km: f64,
 }
 
 /// Weighted fuel figures.
@@ -187,6 +217,7 @@ impl Vehicle {
                 performance::evaluate(c.as_ref(), &self.glider, mass, &test)
             }
             Powertrain::Electric(e) => performance::evaluate(e.as_ref(), &self.glider, mass, &test),
+            Powertrain::Parallel(p) => performance::evaluate(p.as_ref(), &self.glider, mass, &test),
             Powertrain::Glider => Performance::default(),
         }
     }
@@ -196,6 +227,7 @@ impl Vehicle {
         match &self.powertrain {
             Powertrain::Conventional(c) => self.conventional_cycle(c, &forces),
             Powertrain::Electric(e) => self.electric_cycle(e, &forces),
+            Powertrain::Parallel(p) => self.hybrid_cycle(p, &forces),
             Powertrain::Glider => CycleReport::empty(forces.kinematics().distance_m()),
         }
     }
@@ -251,6 +283,33 @@ impl Vehicle {
         }
     }
 
+    fn hybrid_cycle(&self, hybrid: &Parallel, forces: &CycleForces) -> CycleReport {
+        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
+        let cd = if hybrid.hybrid.plug_in {
+            hybrid.cd_run(forces, mass, r_w)
+        } else {
+            Default::default()
+        };
+        let cs = hybrid.cs_run(forces, mass, r_w, Minimiser::FewCandidates);
+        let inputs = UfInputs {
+            charger_efficiency: hybrid.electrical.charger_efficiency,
+            fuel_ghg_g_per_kwh: self.fuel.wtw_ghg_g_per_kwh,
+            grid_ghg_g_per_kwh: self.grid_ghg_g_per_kwh,
+            fuel_j_per_l: self.fuel.lhv_mj_per_kg * 1e6 * self.fuel.density_kg_per_l,
+            tank_l: self.fuel.tank_l,
+        };
+        let report = HybridCycleReport::new(&cd, &cs, &inputs);
+        let mut misses = cd.misses;
+        misses.merge(&cs.first.misses);
+        CycleReport {
+            energy_wh_per_km: report.uf_total_wh_per_km,
+            ghg_g_per_km: report.uf_ghg_g_per_km,
+            range_km: report.total_range_km,
+            hybrid: Some(report),
+            ..CycleReport::empty(forces.kinematics().distance_m()).with_misses(&misses, true)
+        }
+    }
+
     fn check_requirements(
         &self,
         weighted: &WeightedReport,
@@ -281,6 +340,7 @@ impl CycleReport {
             range_km: 0.0,
             fuel: None,
             electric: None,
+            hybrid: None,
             trace_miss_steps: 0,
             trace_miss_energy_wh: 0.0,
             trace_miss_max_deficit_kw: 0.0,
@@ -326,11 +386,29 @@ fn weighted_report(cycles: &[PreparedCycle], reports: &[(String, CycleReport)]) 
             electricity_dc_wh_per_km: electric_sum(|e| e.electricity_dc_wh_per_km),
             electricity_ac_wh_per_km: electric_sum(|e| e.electricity_ac_wh_per_km),
         });
+    let hybrid_sum =
+        |get: fn(&HybridCycleReport) -> f64| sum(&|r| r.hybrid.as_ref().map_or(0.0, get));
+    let hybrid = reports.iter().all(|(_, r)| r.hybrid.is_some()).then(|| {
+        let cs_l_per_100km = hybrid_sum(|h| h.cs_fuel_l_per_100km);
+        WeightedHybrid {
+            uf_fuel_wh_per_km: hybrid_sum(|h| h.uf_fuel_wh_per_km),
+            uf_electricity_dc_wh_per_km: hybrid_sum(|h| h.uf_electricity_dc_wh_per_km),
+            uf_electricity_ac_wh_per_km: hybrid_sum(|h| h.uf_electricity_ac_wh_per_km),
+            uf_total_wh_per_km: hybrid_sum(|h| h.uf_total_wh_per_km),
+            uf_ghg_g_per_km: hybrid_sum(|h| h.uf_ghg_g_per_km),
+            cs_fuel_wh_per_km: hybrid_sum(|h| h.cs_fuel_wh_per_km),
+            cs_mpg: mpg_from_l_per_100km(cs_l_per_100km),
+            total_range_km: weighted_range(
+                pairs().map(|(w, r)| (w, r.hybrid.as_ref().map_or(0.0, |h| h.total_range_km))),
+            ),
+        }
+    });
     WeightedReport {
         energy_wh_per_km: sum(&|r| r.energy_wh_per_km),
         ghg_g_per_km: sum(&|r| r.ghg_g_per_km),
         range_km: weighted_range(pairs().map(|(w, r)| (w, r.range_km))),
         fuel,
         electric,
+        hybrid,
     }
 }

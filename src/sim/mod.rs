@@ -2,6 +2,7 @@
 //! and (with powertrains) cycle energy and wide-open-throttle performance.
 
 pub mod evaluate;
+pub mod hybrid;
 pub mod map;
 pub mod performance;
 pub mod trace;

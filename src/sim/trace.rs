@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use crate::components::CycleForces;
 use crate::kinematics::{Step, StepKind};
+use crate::powertrain::parallel::{HybridStep, Mode};
 use crate::powertrain::{ElectricStep, EngineStep, Powertrain};
 use crate::sim::PreparedCycle;
 use crate::units::{MPS_PER_KPH, RADPS_PER_RPM};
@@ -69,6 +70,12 @@ pub struct TraceRow {
     /// SOC at the end of the step.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub soc: Option<f64>,
+    /// Hybrid mode (electric, hybrid, regen, standstill).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<&'static str>,
+    /// ECMS equivalence factor s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equivalence_factor: Option<f64>,
 }
 
 fn kind_name(kind: StepKind) -> &'static str {
@@ -101,6 +108,34 @@ impl TraceRow {
         self.fuel_power_kw = Some(e.fuel_w / 1000.0);
         self.fuel_rate_g_per_s = Some(e.fuel_w * g_per_j);
         self.slip_loss_kw = Some(e.slip_w / 1000.0);
+        self
+    }
+
+    fn with_hybrid(mut self, h: &HybridStep, g_per_j: f64) -> Self {
+        self.mode = Some(match h.mode {
+            Mode::Electric => "electric",
+            Mode::Hybrid => "hybrid",
+            Mode::Regen => "regen",
+            Mode::Standstill => "standstill",
+        });
+        self.gear = Some(if h.mode == Mode::Standstill {
+            0
+        } else {
+            h.gear + 1
+        });
+        self.engine_speed_rpm = Some(h.engine_speed_radps / RADPS_PER_RPM);
+        self.engine_torque_nm = Some(h.engine_torque_nm);
+        self.fuel_power_kw = Some(h.fuel_w / 1000.0);
+        self.fuel_rate_g_per_s = Some(h.fuel_w * g_per_j);
+        self.motor_speed_rpm = Some(h.input_speed_radps / RADPS_PER_RPM);
+        self.motor_torque_nm = Some(h.motor_torque_nm);
+        self.motor_electrical_kw = Some(h.motor_electrical_w / 1000.0);
+        self.friction_brake_kw = Some(h.friction_w / 1000.0);
+        self.battery_power_kw = Some(h.battery.terminal_power_w / 1000.0);
+        self.battery_current_a = Some(h.battery.current_a);
+        self.battery_voltage_v = Some(h.battery.terminal_voltage_v);
+        self.soc = Some(h.battery.soc_after);
+        self.equivalence_factor = Some(h.equivalence_factor);
         self
     }
 
@@ -147,6 +182,22 @@ impl Vehicle {
                         sink(row.with_electric(e));
                     },
                 );
+            }
+            Powertrain::Parallel(p) => {
+                let run = crate::powertrain::parallel::CycleRun {
+                    mass_kg: mass,
+                    wheel_radius_m: r_w,
+                    soc_start: p.hybrid.cs_soc_target,
+                    stop_soc: None,
+                    engine_on: false,
+                };
+                let minimiser = crate::powertrain::control::Minimiser::FewCandidates;
+                let mut controller = p.cs_controller(p.control.equivalence_factor, minimiser);
+                let g_per_j = 1000.0 / (self.fuel.lhv_mj_per_kg * 1e6);
+                p.run_cycle(&forces, &run, &mut controller, |step, kind, force_n, h| {
+                    let row = TraceRow::base(clock(step), step, kind, force_n, h.deficit_w);
+                    sink(row.with_hybrid(h, g_per_j));
+                });
             }
             Powertrain::Glider => {}
         }

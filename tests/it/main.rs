@@ -6,5 +6,6 @@ mod common;
 mod conventional;
 mod electric;
 mod files;
+mod hybrid;
 mod kinematics_props;
 mod wheels_golden;

@@ -1,0 +1,63 @@
+//! Thermostat control, the baseline: the engine switches on when the SOC
+//! falls below target − band and off above target + band. While on it drives
+//! and charges at a set power in the gear with the least equivalent fuel;
+//! while off the car is electric, the engine assisting only when it must.
+
+use super::{best_electric, cheapest, engine_assist, Controller};
+use crate::components::transmission::Transmission;
+use crate::powertrain::parallel::{Demand, HybridStep, PackState, Parallel};
+
+/// The thermostat strategy with its on/off state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thermostat {
+    /// SOC target, fraction.
+    pub soc_target: f64,
+    /// Half band, fraction.
+    pub band: f64,
+    /// Charging power while on, W.
+    pub charge_w: f64,
+    /// Equivalence factor used to choose the gear while on.
+    pub equivalence_factor: f64,
+    /// Whether the engine is on.
+    pub engine_on: bool,
+}
+
+impl Thermostat {
+    fn while_on(&self, pt: &Parallel, demand: &Demand, pack: &PackState) -> Option<HybridStep> {
+        let mut best = None;
+        for gear in 0..pt.gearbox.gear_count() {
+            let gs = pt.gear_state(gear, demand);
+            let Some((lo, hi)) = pt.engine_torque_range(&gs, pack) else {
+                continue;
+            };
+            let wanted_nm = gs.input_torque_nm + self.charge_w / gs.speed_radps;
+            if let Some(step) = pt.hybrid(&gs, wanted_nm.clamp(lo, hi)) {
+                let cost = step.fuel_w + self.equivalence_factor * pack.chemical_w(step.terminal_w);
+                cheapest(&mut best, cost, step);
+            }
+        }
+        best.map(|(_, s)| s)
+    }
+}
+
+impl Controller for Thermostat {
+    fn propulsion(
+        &mut self,
+        pt: &Parallel,
+        demand: &Demand,
+        pack: &PackState,
+        soc: f64,
+    ) -> Option<HybridStep> {
+        if soc < self.soc_target - self.band {
+            self.engine_on = true;
+        } else if soc > self.soc_target + self.band {
+            self.engine_on = false;
+        }
+        if self.engine_on {
+            self.while_on(pt, demand, pack)
+                .or_else(|| best_electric(pt, demand, pack))
+        } else {
+            best_electric(pt, demand, pack).or_else(|| engine_assist(pt, demand, pack))
+        }
+    }
+}

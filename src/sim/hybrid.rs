@@ -1,0 +1,327 @@
+//! The plug-in hybrid test procedure (MODEL.md §10, §14): per cycle, the
+//! charge-depleting (CD) run from the top of the SOC window until the
+//! charge-sustaining (CS) SOC is reached, the SOC-balanced CS run, and the
+//! SAE J2841 utility-factor weighting cycle by cycle (SAE J1711):
+//! X_UF = Σ_j (UF(D_j) − UF(D_{j−1}))·X_CD,j + (1 − UF(R_cd))·X_CS.
+
+use serde::Serialize;
+
+use crate::components::CycleForces;
+use crate::metrics::{mpg_from_l_per_100km, utility_factor};
+use crate::powertrain::control::{Controller, Minimiser, Strategy};
+use crate::powertrain::parallel::{CycleRun, HybridTotals, Parallel};
+use crate::powertrain::TraceMisses;
+use crate::units::wh_per_km;
+
+/// CD passes after which the run gives up (a pack that never depletes).
+const MAX_CD_PASSES: usize = 500;
+/// Runs the SOC balancing may take.
+const MAX_CS_RUNS: usize = 10;
+/// Net chemical energy below this share of the cycle's fuel energy is
+/// SOC-balanced (MODEL.md §14: |ΔSOC|·E_pack within 1 % of the fuel energy).
+const BALANCE_TOLERANCE: f64 = 0.01;
+/// Net chemical energy below this share of the fuel energy needs no correction.
+const EXACT_BALANCE: f64 = 1e-4;
+
+/// One CD pass (the last may end where the CS SOC is reached).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CdPass {
+    /// Distance, m.
+    pub distance_m: f64,
+    /// Fuel energy, J.
+    pub fuel_j: f64,
+    /// Net chemical energy, J.
+    pub chemical_j: f64,
+}
+
+/// The charge-depleting run of one cycle.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CdRun {
+    /// The passes, in order.
+    pub passes: Vec<CdPass>,
+    /// CD range: distance until the CS SOC is reached, m.
+    pub range_m: f64,
+    /// Distance driven electrically until the first engine start (or the
+    /// first step the motor and pack alone could not serve), m.
+    pub electric_range_m: f64,
+    /// Engine starts over the CD run.
+    pub engine_starts: usize,
+    /// Trace misses over the CD run.
+    pub misses: TraceMisses,
+}
+
+/// How the CS result was balanced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Balance {
+    /// One run ended within the tolerance.
+    Within,
+    /// Fuel interpolated to zero net chemical energy between two runs.
+    Interpolated,
+    /// No pair of runs bracketed zero; the closest run is reported.
+    Unbalanced,
+}
+
+/// The SOC-balanced charge-sustaining result of one cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CsRun {
+    /// Balanced fuel energy, J.
+    pub fuel_j: f64,
+    /// Distance, m.
+    pub distance_m: f64,
+    /// How it was balanced.
+    pub balance: Balance,
+    /// Net chemical energy left in the result (0 when interpolated), J.
+    pub residual_chemical_j: f64,
+    /// Runs taken.
+    pub runs: usize,
+    /// The first run's totals (starts, misses, SOC).
+    pub first: HybridTotals,
+}
+
+impl Parallel {
+    fn run(
+        &self,
+        forces: &CycleForces,
+        run: CycleRun,
+        controller: &mut impl Controller,
+    ) -> HybridTotals {
+        self.run_cycle(forces, &run, controller, |_, _, _, _| {})
+    }
+
+    /// The CD run: passes of the cycle from the top of the window until the
+    /// CS SOC is reached.
+    pub fn cd_run(&self, forces: &CycleForces, mass_kg: f64, r_w: f64) -> CdRun {
+        let mut cd = CdRun::default();
+        let mut run = CycleRun {
+            mass_kg,
+            wheel_radius_m: r_w,
+            soc_start: self.window.max,
+            stop_soc: Some(self.hybrid.cs_soc_target),
+            engine_on: false,
+        };
+        let mut first_start = None;
+        for _ in 0..MAX_CD_PASSES {
+            let t = self.run(forces, run, &mut self.cd_controller());
+            if first_start.is_none() {
+                first_start = t.electric_until_m.map(|d| cd.range_m + d);
+            }
+            cd.range_m += t.distance_m;
+            cd.engine_starts += t.engine_starts;
+            cd.misses.merge(&t.misses);
+            cd.passes.push(CdPass {
+                distance_m: t.distance_m,
+                fuel_j: t.fuel_j,
+                chemical_j: t.chemical_j,
+            });
+            if t.stopped || t.distance_m <= 0.0 {
+                break;
+            }
+            run.soc_start = t.soc_end;
+            run.engine_on = t.engine_on_at_end;
+        }
+        cd.electric_range_m = first_start.unwrap_or(cd.range_m);
+        cd
+    }
+
+    /// The SOC-balanced CS run with the configured strategy.
+    pub fn cs_run(
+        &self,
+        forces: &CycleForces,
+        mass_kg: f64,
+        r_w: f64,
+        minimiser: Minimiser,
+    ) -> CsRun {
+        let target = self.hybrid.cs_soc_target;
+        let s0 = self.control.equivalence_factor;
+        // The knob that retains more charge as it grows: ECMS's s₀, or how far
+        // below the target the thermostat starts.
+        let (x0, dx) = match self.control.strategy {
+            Strategy::Ecms => (s0, 0.25 * s0),
+            Strategy::Thermostat => (0.0, self.control.thermostat_band.max(0.01)),
+        };
+        let run_at = |x: f64| {
+            let (factor, start) = match self.control.strategy {
+                Strategy::Ecms => (x, target),
+                // Starting lower leaves less charge to deplete.
+                Strategy::Thermostat => (s0, (target - x).clamp(self.window.min, self.window.max)),
+            };
+            let run = CycleRun {
+                mass_kg,
+                wheel_radius_m: r_w,
+                soc_start: start,
+                stop_soc: None,
+                engine_on: false,
+            };
+            self.run(forces, run, &mut self.cs_controller(factor, minimiser))
+        };
+        balance(&run_at, x0, dx)
+    }
+}
+
+/// Balances the CS result over the knob `x` (see [`Parallel::cs_run`]).
+///
+/// A run whose net chemical energy is below [`EXACT_BALANCE`] of its fuel
+/// energy is taken as it is. Otherwise the knob steps out from `x0` by `dx`
+/// until two runs bracket zero net chemical energy, regula falsi narrows the
+/// bracket until both ends are within [`BALANCE_TOLERANCE`], and the fuel is
+/// interpolated to zero between them (MODEL.md §14). Taking a run that is
+/// merely within the tolerance would credit up to 1 % of the fuel energy in
+/// battery energy — several times the strategy's own sub-optimality.
+fn balance(run_at: &dyn Fn(f64) -> HybridTotals, x0: f64, dx: f64) -> CsRun {
+    let first = run_at(x0);
+    let exact = |t: &HybridTotals| t.chemical_j.abs() <= EXACT_BALANCE * t.fuel_j;
+    let within = |t: &HybridTotals| t.chemical_j.abs() <= BALANCE_TOLERANCE * t.fuel_j;
+    let result = |t: &HybridTotals, balance, runs| CsRun {
+        fuel_j: t.fuel_j,
+        distance_m: t.distance_m,
+        balance,
+        residual_chemical_j: t.chemical_j,
+        runs,
+        first,
+    };
+    if exact(&first) {
+        return result(&first, Balance::Within, 1);
+    }
+    let (mut a, mut b) = ((x0, first), (x0, first));
+    let mut runs = 1;
+    while (a.1.chemical_j > 0.0) == (b.1.chemical_j > 0.0) {
+        if runs == MAX_CS_RUNS {
+            let closest = if a.1.chemical_j.abs() < b.1.chemical_j.abs() {
+                a.1
+            } else {
+                b.1
+            };
+            return result(&closest, Balance::Unbalanced, runs);
+        }
+        let direction = if b.1.chemical_j > 0.0 { 1.0 } else { -1.0 };
+        let x = b.0 + direction * dx * f64::from(1 << (runs - 1).min(4));
+        a = b;
+        b = (x, run_at(x));
+        runs += 1;
+        if exact(&b.1) {
+            return result(&b.1, Balance::Within, runs);
+        }
+    }
+    while runs < MAX_CS_RUNS && !(within(&a.1) && within(&b.1)) {
+        let w = a.1.chemical_j / (a.1.chemical_j - b.1.chemical_j);
+        let x = a.0 + w * (b.0 - a.0);
+        let t = run_at(x);
+        runs += 1;
+        if exact(&t) {
+            return result(&t, Balance::Within, runs);
+        }
+        if (t.chemical_j > 0.0) == (a.1.chemical_j > 0.0) {
+            a = (x, t);
+        } else {
+            b = (x, t);
+        }
+    }
+    let w = a.1.chemical_j / (a.1.chemical_j - b.1.chemical_j);
+    let mut out = result(&a.1, Balance::Interpolated, runs);
+    out.fuel_j = a.1.fuel_j + w * (b.1.fuel_j - a.1.fuel_j);
+    out.residual_chemical_j = 0.0;
+    out
+}
+
+/// The hybrid figures of one cycle, in report units.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HybridCycleReport {
+    /// Charge-depleting range, km.
+    pub cd_range_km: f64,
+    /// Distance until the first engine start in the CD run, km.
+    pub electric_range_km: f64,
+    /// Fuel over the CD run, Wh/km.
+    pub cd_fuel_wh_per_km: f64,
+    /// Chemical electricity over the CD run, Wh/km.
+    pub cd_electricity_dc_wh_per_km: f64,
+    /// SOC-balanced CS fuel, Wh/km.
+    pub cs_fuel_wh_per_km: f64,
+    /// SOC-balanced CS fuel, L/100 km.
+    pub cs_fuel_l_per_100km: f64,
+    /// CS fuel economy, US mpg.
+    pub cs_mpg: f64,
+    /// How the CS result was balanced.
+    pub cs_balance: Balance,
+    /// CS runs taken.
+    pub cs_runs: usize,
+    /// Utility factor UF(R_cd).
+    pub uf: f64,
+    /// UF-weighted fuel, Wh/km.
+    pub uf_fuel_wh_per_km: f64,
+    /// UF-weighted DC electricity, Wh/km.
+    pub uf_electricity_dc_wh_per_km: f64,
+    /// UF-weighted AC electricity, Wh/km.
+    pub uf_electricity_ac_wh_per_km: f64,
+    /// UF-weighted fuel + AC electricity, Wh/km.
+    pub uf_total_wh_per_km: f64,
+    /// UF-weighted WTW GHG, g CO2e/km.
+    pub uf_ghg_g_per_km: f64,
+    /// Engine starts in the (first) CS run.
+    pub engine_starts: usize,
+    /// CD range plus the CS range on the fuel left in a full tank, km.
+    pub total_range_km: f64,
+}
+
+/// What the weighting needs besides the two runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UfInputs {
+    /// Charger efficiency.
+    pub charger_efficiency: f64,
+    /// Fuel GHG, g per kWh of fuel energy.
+    pub fuel_ghg_g_per_kwh: f64,
+    /// Grid GHG, g per kWh at the wall.
+    pub grid_ghg_g_per_kwh: f64,
+    /// Fuel energy per litre, J/L.
+    pub fuel_j_per_l: f64,
+    /// Tank, L.
+    pub tank_l: f64,
+}
+
+impl HybridCycleReport {
+    /// Weights the CD passes and the balanced CS result (MODEL.md §10).
+    pub fn new(cd: &CdRun, cs: &CsRun, k: &UfInputs) -> Self {
+        let cs_fuel_wh_per_km = wh_per_km(cs.fuel_j, cs.distance_m);
+        let (mut fuel, mut dc, mut travelled_m) = (0.0, 0.0, 0.0);
+        for pass in cd.passes.iter().filter(|p| p.distance_m > 0.0) {
+            let weight = utility_factor((travelled_m + pass.distance_m) / 1000.0)
+                - utility_factor(travelled_m / 1000.0);
+            fuel += weight * wh_per_km(pass.fuel_j, pass.distance_m);
+            dc += weight * wh_per_km(pass.chemical_j, pass.distance_m);
+            travelled_m += pass.distance_m;
+        }
+        let uf = utility_factor(cd.range_m / 1000.0);
+        fuel += (1.0 - uf) * cs_fuel_wh_per_km;
+        let ac = dc / k.charger_efficiency;
+        let cd_fuel_j: f64 = cd.passes.iter().map(|p| p.fuel_j).sum();
+        let cd_chem_j: f64 = cd.passes.iter().map(|p| p.chemical_j).sum();
+        let cs_l_per_km = cs.fuel_j / k.fuel_j_per_l / (cs.distance_m / 1000.0);
+        let fuel_left_l = (k.tank_l - cd_fuel_j / k.fuel_j_per_l).max(0.0);
+        let per_km = |j: f64| {
+            if cd.range_m > 0.0 {
+                wh_per_km(j, cd.range_m)
+            } else {
+                0.0
+            }
+        };
+        HybridCycleReport {
+            cd_range_km: cd.range_m / 1000.0,
+            electric_range_km: cd.electric_range_m / 1000.0,
+            cd_fuel_wh_per_km: per_km(cd_fuel_j),
+            cd_electricity_dc_wh_per_km: per_km(cd_chem_j),
+            cs_fuel_wh_per_km,
+            cs_fuel_l_per_100km: 100.0 * cs_l_per_km,
+            cs_mpg: mpg_from_l_per_100km(100.0 * cs_l_per_km),
+            cs_balance: cs.balance,
+            cs_runs: cs.runs,
+            uf,
+            uf_fuel_wh_per_km: fuel,
+            uf_electricity_dc_wh_per_km: dc,
+            uf_electricity_ac_wh_per_km: ac,
+            uf_total_wh_per_km: fuel + ac,
+            uf_ghg_g_per_km: (fuel * k.fuel_ghg_g_per_kwh + ac * k.grid_ghg_g_per_kwh) / 1000.0,
+            engine_starts: cs.first.engine_starts,
+            total_range_km: cd.range_m / 1000.0 + fuel_left_l / cs_l_per_km,
+        }
+    }
+}

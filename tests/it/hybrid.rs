@@ -1,0 +1,342 @@
+//! The parallel plug-in hybrid (MODEL.md §10, §14, §19).
+
+use pevsize::components::CycleForces;
+use pevsize::powertrain::control::Minimiser;
+use pevsize::powertrain::parallel::{CycleRun, Parallel};
+use pevsize::powertrain::Powertrain;
+use pevsize::sim::hybrid::Balance;
+use pevsize::Vehicle;
+
+use crate::common::{assert_rel, pevsize_json, vehicle};
+
+const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
+
+/// SOC-balanced minimum CS fuel, Wh/km (MODEL.md §19).
+const OPTIMUM_PHEV: [f64; 4] = [428.537, 446.442, 568.838, 558.473];
+const OPTIMUM_HEV: [f64; 4] = [425.003, 444.517, 573.260, 559.116];
+
+fn load(name: &str) -> Vehicle {
+    Vehicle::from_file(&vehicle(name)).unwrap()
+}
+
+fn variant(base: &str, text: &str) -> Vehicle {
+    let mut table = pevsize::config::load_table(&vehicle(base)).unwrap();
+    pevsize::config::merge_into(&mut table, pevsize::config::parse_table(text).unwrap());
+    Vehicle::from_table("variant", table).unwrap()
+}
+
+fn parallel(car: &Vehicle) -> &Parallel {
+    match &car.powertrain {
+        Powertrain::Parallel(p) => p,
+        other => panic!("not a hybrid: {other:?}"),
+    }
+}
+
+fn forces(car: &Vehicle) -> Vec<CycleForces> {
+    car.four_cycle()
+        .unwrap()
+        .into_iter()
+        .map(|c| CycleForces::new(c.kinematics, &car.glider))
+        .collect()
+}
+
+#[test]
+fn phev_and_hev_run_with_the_model_md_19_masses_and_never_beat_the_optimum() {
+    for (file, mass, optimum) in [
+        ("phev.toml", 1877.50, OPTIMUM_PHEV),
+        ("hev.toml", 1806.86, OPTIMUM_HEV),
+    ] {
+        let report = pevsize_json(&[
+            "simulate",
+            vehicle(file).to_str().unwrap(),
+            "--format",
+            "json",
+        ]);
+        assert_rel(
+            &format!("{file} test mass"),
+            report["mass_kg"]["test"].as_f64().unwrap(),
+            mass,
+            1e-5,
+        );
+        for (cycle, best) in CYCLES.iter().zip(optimum) {
+            let cs = report["cycles"][cycle]["cs_fuel_wh_per_km"]
+                .as_f64()
+                .unwrap();
+            let gap = cs / best - 1.0;
+            assert!(
+                gap > -0.0005,
+                "{file} {cycle}: CS fuel {cs} is {:.3} % below the optimum {best}",
+                -100.0 * gap
+            );
+            assert!(
+                gap < 0.02,
+                "{file} {cycle}: CS fuel {cs} is {:.3} % above the optimum {best}",
+                100.0 * gap
+            );
+        }
+        assert!(report["weighted"]["uf_total_wh_per_km"].as_f64().unwrap() > 0.0);
+        assert!(report["weighted"]["total_range_km"].as_f64().unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn electric_range_matches_model_md_19() {
+    let report = pevsize_json(&[
+        "simulate",
+        vehicle("phev.toml").to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let expected = [("udds505", 52.604, 168.447), ("hwfet", 53.942, 164.267)];
+    for (cycle, km, dc) in expected {
+        let c = &report["cycles"][cycle];
+        assert_rel(
+            &format!("{cycle} electric range"),
+            c["electric_range_km"].as_f64().unwrap(),
+            km,
+            0.005,
+        );
+        assert_rel(
+            &format!("{cycle} CD range"),
+            c["cd_range_km"].as_f64().unwrap(),
+            km,
+            0.005,
+        );
+        assert_rel(
+            &format!("{cycle} CD DC"),
+            c["cd_electricity_dc_wh_per_km"].as_f64().unwrap(),
+            dc,
+            0.005,
+        );
+    }
+    assert_rel(
+        "UF",
+        report["cycles"]["udds505"]["uf"].as_f64().unwrap(),
+        0.5507,
+        1e-3,
+    );
+    for cycle in ["us06_city", "us06_highway"] {
+        let c = &report["cycles"][cycle];
+        assert!(
+            c["cd_fuel_wh_per_km"].as_f64().unwrap() > 0.0,
+            "{cycle}: the engine blends in on US06"
+        );
+    }
+}
+
+#[test]
+fn hev_has_no_charge_depleting_part() {
+    let report = pevsize_json(&[
+        "simulate",
+        vehicle("hev.toml").to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    for cycle in CYCLES {
+        let c = &report["cycles"][cycle];
+        assert_eq!(c["uf"], 0.0);
+        assert_eq!(c["uf_fuel_wh_per_km"], c["cs_fuel_wh_per_km"]);
+        assert_eq!(c["uf_electricity_ac_wh_per_km"], 0.0);
+    }
+}
+
+#[test]
+fn charge_sustaining_runs_end_soc_balanced() {
+    for file in ["phev.toml", "hev.toml"] {
+        let car = load(file);
+        let p = parallel(&car);
+        for f in forces(&car) {
+            let cs = p.cs_run(
+                &f,
+                car.test_mass_kg(),
+                car.glider.wheel_radius_m,
+                Minimiser::FewCandidates,
+            );
+            assert_ne!(
+                cs.balance,
+                Balance::Unbalanced,
+                "{file} {}",
+                f.kinematics().name()
+            );
+            assert!(
+                cs.residual_chemical_j.abs() <= 0.01 * cs.fuel_j,
+                "{file} {}: {cs:?}",
+                f.kinematics().name()
+            );
+        }
+    }
+}
+
+#[test]
+fn energy_balances_on_every_cycle() {
+    let car = load("phev.toml");
+    let p = parallel(&car);
+    for f in forces(&car) {
+        for soc_start in [0.30, 0.9] {
+            let run = CycleRun {
+                mass_kg: car.test_mass_kg(),
+                wheel_radius_m: car.glider.wheel_radius_m,
+                soc_start,
+                stop_soc: None,
+                engine_on: false,
+            };
+            let mut controller = p.cs_controller(2.5, Minimiser::FewCandidates);
+            let t = p.run_cycle(&f, &run, &mut controller, |_, _, _, _| {});
+            let energy_in = t.fuel_j + t.chemical_j;
+            let out = t.wheel_j
+                + t.friction_j
+                + t.driveline_loss_j
+                + t.engine_loss_j()
+                + t.motor_loss_j
+                + t.battery_loss_j
+                + t.accessory_j;
+            assert_rel(
+                &format!("{} balance from {soc_start}", f.kinematics().name()),
+                energy_in,
+                out,
+                1e-9,
+            );
+            assert!(
+                t.engine_loss_j() >= 0.0 && t.motor_loss_j >= 0.0 && t.driveline_loss_j >= -1e-6
+            );
+        }
+    }
+}
+
+#[test]
+fn few_candidates_ecms_matches_the_fine_grid_oracle() {
+    let car = load("phev.toml");
+    let p = parallel(&car);
+    for f in forces(&car) {
+        let (m, r) = (car.test_mass_kg(), car.glider.wheel_radius_m);
+        let few = p.cs_run(&f, m, r, Minimiser::FewCandidates);
+        let grid = p.cs_run(&f, m, r, Minimiser::FineGrid { points: 200 });
+        let gap = few.fuel_j / grid.fuel_j - 1.0;
+        assert!(
+            gap.abs() < 0.005,
+            "{}: few-candidates vs fine grid {:.3} %",
+            f.kinematics().name(),
+            100.0 * gap
+        );
+        assert!(
+            gap < 1e-3,
+            "{}: the fine grid should not beat the exact candidates by {gap}",
+            f.kinematics().name()
+        );
+    }
+}
+
+#[test]
+fn with_a_vanishing_motor_and_pack_cs_approaches_the_conventional_car() {
+    let hybrid = variant(
+        "phev.toml",
+        "[motor]\npower_scale = 0.001\n[battery]\nseries = 15\nparallel = 1\nmodules = 1\n[electrical]\naccessory_w = 0.0\n",
+    );
+    let p = parallel(&hybrid);
+    let conventional = variant(
+        "hrv.toml",
+        &format!(
+            "extra_mass_kg = {}\n[engine]\ndisplacement_l = 1.595\naccessory_w = 0.0\n[simulation]\nidle_fuel = false\nmin_rpm_in_gear_rpm = 0.0\n",
+            hybrid.test_mass_kg() - 1500.0 - 89.54697053918844 - 66.3 - 37.85 * 0.746
+        ),
+    );
+    assert_rel(
+        "same test mass",
+        conventional.test_mass_kg(),
+        hybrid.test_mass_kg(),
+        1e-9,
+    );
+    let conv = conventional.evaluate().unwrap();
+    for (i, f) in forces(&hybrid).iter().enumerate().skip(1) {
+        let cs = p.cs_run(
+            f,
+            hybrid.test_mass_kg(),
+            hybrid.glider.wheel_radius_m,
+            Minimiser::FewCandidates,
+        );
+        let cs_wh_per_km = cs.fuel_j / 3600.0 / (cs.distance_m / 1000.0);
+        let conv_wh_per_km = conv.cycles[i].1.fuel.as_ref().unwrap().fuel_wh_per_km;
+        assert_rel(
+            &format!("{}", f.kinematics().name()),
+            cs_wh_per_km,
+            conv_wh_per_km,
+            0.02,
+        );
+    }
+}
+
+#[test]
+fn with_a_very_large_pack_cd_approaches_the_bev_with_the_same_motor() {
+    let ratio = 1.361 * 4.705;
+    let hybrid = variant(
+        "phev.toml",
+        &format!(
+            "[transmission]\ngears = [{ratio}]\nfinal_drive = 1.0\n[battery]\nparallel = 20\n"
+        ),
+    );
+    let extra =
+        hybrid.test_mass_kg() - 1500.0 - 52.142857142857146 - parallel(&hybrid).battery_mass_kg();
+    let bev = variant(
+        "bev.toml",
+        &format!("extra_mass_kg = {extra}\n[transmission]\nratio = {ratio}\nefficiency = 0.95\n[battery]\nparallel = 20\n"),
+    );
+    assert_rel(
+        "same test mass",
+        bev.test_mass_kg(),
+        hybrid.test_mass_kg(),
+        1e-9,
+    );
+    let (h, b) = (hybrid.evaluate().unwrap(), bev.evaluate().unwrap());
+    for i in 0..2 {
+        let cd = h.cycles[i]
+            .1
+            .hybrid
+            .as_ref()
+            .unwrap()
+            .cd_electricity_dc_wh_per_km;
+        let dc = b.cycles[i]
+            .1
+            .electric
+            .as_ref()
+            .unwrap()
+            .electricity_dc_wh_per_km;
+        assert_rel(&h.cycles[i].0, cd, dc, 0.005);
+    }
+}
+
+#[test]
+fn a_pack_too_small_to_drive_electrically_gives_zero_electric_range() {
+    let car = variant(
+        "phev.toml",
+        "[battery]\nseries = 1\nparallel = 1\nmodules = 1\n",
+    );
+    let report = car.evaluate().unwrap();
+    for (name, c) in &report.cycles {
+        let h = c.hybrid.as_ref().unwrap();
+        assert_eq!(h.electric_range_km, 0.0, "{name}");
+        assert!(h.uf_total_wh_per_km.is_finite(), "{name}");
+    }
+}
+
+#[test]
+fn the_thermostat_baseline_runs_and_uses_more_fuel_than_ecms() {
+    let path = vehicle("phev.toml");
+    let ecms = pevsize_json(&["simulate", path.to_str().unwrap(), "--format", "json"]);
+    let thermostat = pevsize_json(&[
+        "simulate",
+        path.to_str().unwrap(),
+        "--strategy",
+        "thermostat",
+        "--format",
+        "json",
+    ]);
+    for cycle in CYCLES {
+        let (e, t) = (
+            ecms["cycles"][cycle]["cs_fuel_wh_per_km"].as_f64().unwrap(),
+            thermostat["cycles"][cycle]["cs_fuel_wh_per_km"]
+                .as_f64()
+                .unwrap(),
+        );
+        assert!(t > e, "{cycle}: thermostat {t} vs ECMS {e}");
+    }
+}

@@ -16,6 +16,13 @@ use crate::error::{Error, Result};
 /// Key naming the base file of a vehicle file.
 pub const EXTENDS_KEY: &str = "extends";
 
+/// A file's default display name: its name without extension (`vehicle`
+/// when it has none).
+pub fn file_stem(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(|| "vehicle".into(), |s| s.to_string_lossy().into_owned())
+}
+
 /// Reads a vehicle file and every file it extends into one merged table.
 pub fn load_table(path: &Path) -> Result<toml::Table> {
     load_chain(path, &mut Vec::new())

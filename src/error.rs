@@ -65,6 +65,9 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A long run (a sweep) was stopped before it finished.
+    #[error("interrupted before the end")]
+    Interrupted,
     /// A cycle name that is neither a standard cycle nor a readable file.
     #[error("unknown cycle `{0}` (standard cycles: udds, hwfet, us06, udds505, us06_city, us06_highway; or a path to a .csv file)")]
     UnknownCycle(String),

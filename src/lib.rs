@@ -30,6 +30,7 @@ pub mod metrics;
 pub mod powertrain;
 pub mod report;
 pub mod sim;
+pub mod sweep;
 pub mod table;
 pub mod units;
 pub mod vehicle;

@@ -268,10 +268,8 @@ impl Vehicle {
     /// Loads and validates a vehicle file (following `extends`).
     pub fn from_file(path: &Path) -> Result<Self> {
         let table = config::load_table(path)?;
-        let stem = path
-            .file_stem()
-            .map_or_else(|| "vehicle".into(), |s| s.to_string_lossy().into_owned());
-        Self::from_table(&stem, table).map_err(|e| e.in_file(path.display().to_string()))
+        Self::from_table(&config::file_stem(path), table)
+            .map_err(|e| e.in_file(path.display().to_string()))
     }
 
     /// Builds a vehicle from an already merged table (file paths in it, such

@@ -6,6 +6,7 @@ mod cycles;
 mod map;
 mod output;
 mod simulate;
+mod sweep;
 mod wheels;
 
 use std::io::{self, Write};
@@ -35,6 +36,10 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// A machine's efficiency map and full-load curve as CSV.
     Map(map::MapArgs),
+    /// Sweep the vehicle file's `[sweep]` grid into a Pareto front (the main job).
+    Sweep(sweep::SweepArgs),
+    /// Merge the outputs of `sweep --shard K/N` into the front of their union.
+    Merge(sweep::MergeArgs),
 }
 
 /// Runs the CLI and maps the outcome to an exit code.
@@ -45,6 +50,8 @@ pub fn main() -> ExitCode {
         Command::Wheels(a) => wheels::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Map(a) => map::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::Merge(a) => sweep::merge(&a),
     }
     .and_then(|text| write_stdout(&text));
     match result {

@@ -256,12 +256,7 @@ fn with_a_vanishing_motor_and_pack_cs_approaches_the_conventional_car() {
         );
         let cs_wh_per_km = cs.fuel_j / 3600.0 / (cs.distance_m / 1000.0);
         let conv_wh_per_km = conv.cycles[i].1.fuel.as_ref().unwrap().fuel_wh_per_km;
-        assert_rel(
-            &format!("{}", f.kinematics().name()),
-            cs_wh_per_km,
-            conv_wh_per_km,
-            0.02,
-        );
+        assert_rel(f.kinematics().name(), cs_wh_per_km, conv_wh_per_km, 0.02);
     }
 }
 

@@ -8,4 +8,5 @@ mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod sweep;
 mod wheels_golden;

@@ -1,0 +1,424 @@
+//! Design grids (MODEL.md §17): the axes of a `[sweep]` table, the
+//! enumeration order that gives each design its `design_id`, and shards.
+//!
+//! An axis names a numeric field of the vehicle file by its dotted path and
+//! gives its values as a list (`values = [..]`) or an inclusive range
+//! (`from`, `to`, `step`). Range values are value_i = from + i·step, rounded
+//! to the decimals written in `from` and `step`, so `from = 1.0, to = 2.4,
+//! step = 0.1` has 15 values ending at exactly 2.4. A field whose value in
+//! the vehicle file is a TOML integer (`battery.series`) is an integer axis
+//! and takes integer values only.
+//!
+//! The grid is the Cartesian product of the axes in the order they are
+//! listed, enumerated with the **last axis fastest**: design d has index
+//! ⌊d / s_j⌋ mod n_j on axis j, where s_j is the product of the lengths of
+//! the axes after j. Shard K of N is the contiguous range
+//! ⌊K·M/N⌋..⌊(K+1)·M/N⌋ of the M designs.
+
+use std::ops::Range;
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+
+/// Most values one range axis may have.
+const MAX_AXIS_VALUES: f64 = 1.0e7;
+/// Most decimals a range value is rounded to.
+const MAX_DECIMALS: usize = 15;
+
+/// One `[[sweep.axes]]` entry, as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AxisSpec {
+    /// Dotted path of the field (`engine.displacement_l`).
+    pub path: String,
+    values: Option<Vec<toml::Value>>,
+    from: Option<toml::Value>,
+    to: Option<toml::Value>,
+    step: Option<toml::Value>,
+}
+
+/// The values of one axis.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AxisValues {
+    /// An integer field (cell counts): whole numbers.
+    Integer(Vec<i64>),
+    /// A real field.
+    Float(Vec<f64>),
+}
+
+/// One swept field and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Dotted path into the vehicle file.
+    pub path: String,
+    /// The values, in the order enumerated.
+    pub values: AxisValues,
+}
+
+impl AxisSpec {
+    /// Whether every number given is written as a TOML integer.
+    pub(super) fn written_as_integers(&self) -> bool {
+        let bounds = [&self.from, &self.to, &self.step];
+        let mut numbers = self
+            .values
+            .iter()
+            .flatten()
+            .chain(bounds.into_iter().flatten());
+        numbers.all(|v| v.is_integer())
+    }
+}
+
+impl Axis {
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        match &self.values {
+            AxisValues::Integer(v) => v.len(),
+            AxisValues::Float(v) => v.len(),
+        }
+    }
+
+    /// Whether the axis has no values (never true for a parsed axis).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Value `index` as a TOML value of the field's type.
+    pub fn toml_value(&self, index: usize) -> toml::Value {
+        match &self.values {
+            AxisValues::Integer(v) => toml::Value::Integer(v[index]),
+            AxisValues::Float(v) => toml::Value::Float(v[index]),
+        }
+    }
+
+    /// Value `index` as CSV text (shortest round-trip form).
+    pub fn text(&self, index: usize) -> String {
+        match &self.values {
+            AxisValues::Integer(v) => v[index].to_string(),
+            AxisValues::Float(v) => v[index].to_string(),
+        }
+    }
+
+    /// Parses and checks one axis; `integer` says whether the field is a
+    /// TOML integer in the vehicle file.
+    pub(super) fn parse(spec: &AxisSpec, integer: bool) -> Result<Self> {
+        let field = format!("sweep.axes.{}", spec.path);
+        let values = match (&spec.values, &spec.from, &spec.to, &spec.step) {
+            (Some(list), None, None, None) => list_values(&field, list, integer)?,
+            (None, Some(from), Some(to), Some(step)) => {
+                range_values(&field, [from, to, step], integer)?
+            }
+            _ => {
+                return Err(Error::invalid(
+                    field,
+                    "give either `values = [..]` or all of `from`, `to`, `step`",
+                ))
+            }
+        };
+        let axis = Axis {
+            path: spec.path.clone(),
+            values,
+        };
+        if axis.is_empty() {
+            return Err(Error::invalid(field, "the axis has no values"));
+        }
+        Ok(axis)
+    }
+}
+
+/// A number as written: integer or real.
+#[derive(Debug, Clone, Copy)]
+enum Number {
+    Integer(i64),
+    Float(f64),
+}
+
+fn number(field: &str, value: &toml::Value) -> Result<Number> {
+    match value {
+        toml::Value::Integer(i) => Ok(Number::Integer(*i)),
+        toml::Value::Float(x) if x.is_finite() => Ok(Number::Float(*x)),
+        other => Err(Error::invalid(
+            field,
+            format!("values must be finite numbers, got {other}"),
+        )),
+    }
+}
+
+fn as_integer(field: &str, n: Number) -> Result<i64> {
+    match n {
+        Number::Integer(i) => Ok(i),
+        Number::Float(x) => Err(Error::invalid(
+            field,
+            format!("is an integer field, got the non-integer value {x}"),
+        )),
+    }
+}
+
+fn as_float(n: Number) -> f64 {
+    match n {
+        Number::Integer(i) => i as f64,
+        Number::Float(x) => x,
+    }
+}
+
+fn list_values(field: &str, list: &[toml::Value], integer: bool) -> Result<AxisValues> {
+    let numbers: Vec<Number> = list
+        .iter()
+        .map(|v| number(field, v))
+        .collect::<Result<_>>()?;
+    let values = if integer {
+        let v: Vec<i64> = numbers
+            .into_iter()
+            .map(|n| as_integer(field, n))
+            .collect::<Result<_>>()?;
+        super::reject_repeats(field, &v)?;
+        AxisValues::Integer(v)
+    } else {
+        let v: Vec<f64> = numbers.into_iter().map(as_float).collect();
+        super::reject_repeats(field, &v)?;
+        AxisValues::Float(v)
+    };
+    Ok(values)
+}
+
+fn range_values(field: &str, bounds: [&toml::Value; 3], integer: bool) -> Result<AxisValues> {
+    let [from, to, step] = [0, 1, 2].map(|i| number(field, bounds[i]));
+    let (from, to, step) = (from?, to?, step?);
+    if as_float(step) <= 0.0 {
+        return Err(Error::invalid(
+            field,
+            format!("step must be positive, got {}", as_float(step)),
+        ));
+    }
+    if as_float(to) < as_float(from) {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "the range is empty: to ({}) is below from ({})",
+                as_float(to),
+                as_float(from)
+            ),
+        ));
+    }
+    if integer {
+        let [from, to, step] = [from, to, step].map(|n| as_integer(field, n));
+        let (from, to, step) = (from?, to?, step?);
+        let count = (to - from) / step + 1;
+        return Ok(AxisValues::Integer(
+            (0..count).map(|i| from + i * step).collect(),
+        ));
+    }
+    float_range(field, as_float(from), as_float(to), as_float(step))
+}
+
+/// from + i·step for i = 0.. while ≤ to (with a relative tolerance of 1e-9
+/// steps), each rounded to the decimals of `from` and `step`.
+fn float_range(field: &str, from: f64, to: f64, step: f64) -> Result<AxisValues> {
+    let steps = (to - from) / step;
+    if steps >= MAX_AXIS_VALUES {
+        return Err(Error::invalid(
+            field,
+            format!("the range has more than {MAX_AXIS_VALUES} values"),
+        ));
+    }
+    let count = (steps + 1e-9 * steps.max(1.0)).floor() as usize + 1;
+    let decimals = decimals(from).max(decimals(step)).min(MAX_DECIMALS);
+    let values = (0..count)
+        .map(|i| round_to(from + i as f64 * step, decimals))
+        .collect();
+    Ok(AxisValues::Float(values))
+}
+
+/// Digits after the decimal point in the shortest round-trip form of `x`.
+fn decimals(x: f64) -> usize {
+    let text = x.to_string();
+    text.split_once('.').map_or(0, |(_, frac)| frac.len())
+}
+
+/// `x` rounded to `decimals` decimal digits (the nearest double to the
+/// decimal number).
+fn round_to(x: f64, decimals: usize) -> f64 {
+    format!("{x:.decimals$}").parse().unwrap_or(x)
+}
+
+/// The Cartesian product of the axes, last axis fastest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// The axes, in the order listed.
+    pub axes: Vec<Axis>,
+    size: u64,
+}
+
+impl Grid {
+    /// The grid of `axes`; fails when the product overflows 2⁶⁴.
+    pub fn new(axes: Vec<Axis>) -> Result<Self> {
+        let size = axes
+            .iter()
+            .try_fold(1u64, |m, a| m.checked_mul(a.len() as u64))
+            .ok_or_else(|| Error::invalid("sweep.axes", "the grid has more than 2^64 designs"))?;
+        Ok(Grid { axes, size })
+    }
+
+    /// Number of designs M.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// The value index on every axis of design `design_id` (< M).
+    pub fn indices(&self, design_id: u64) -> Vec<usize> {
+        let mut rest = design_id;
+        let mut indices = vec![0; self.axes.len()];
+        for (slot, axis) in indices.iter_mut().zip(&self.axes).rev() {
+            let n = axis.len() as u64;
+            *slot = (rest % n) as usize;
+            rest /= n;
+        }
+        indices
+    }
+
+    /// Canonical text of the grid (one `path = kind [values]` line per
+    /// axis), for the grid hash.
+    pub fn canonical(&self) -> String {
+        self.axes
+            .iter()
+            .map(|a| {
+                let kind = match a.values {
+                    AxisValues::Integer(_) => "integer",
+                    AxisValues::Float(_) => "float",
+                };
+                let values: Vec<String> = (0..a.len()).map(|i| a.text(i)).collect();
+                format!("{} = {kind} [{}]\n", a.path, values.join(", "))
+            })
+            .collect()
+    }
+}
+
+/// Shard K of N (0 ≤ K < N) of a grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard's number K, from 0.
+    pub index: u64,
+    /// The number of shards N.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole grid as one shard.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// The design_id range ⌊K·M/N⌋..⌊(K+1)·M/N⌋ of a grid of `size` designs.
+    pub fn range(&self, size: u64) -> Range<u64> {
+        let at = |k: u64| (u128::from(k) * u128::from(size) / u128::from(self.count)) as u64;
+        at(self.index)..at(self.index + 1)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = Error;
+
+    /// Parses `K/N`.
+    fn from_str(text: &str) -> Result<Self> {
+        let bad = || {
+            Error::invalid(
+                "shard",
+                format!("expected K/N with 0 <= K < N, got `{text}`"),
+            )
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let index: u64 = k.trim().parse().map_err(|_| bad())?;
+        let count: u64 = n.trim().parse().map_err(|_| bad())?;
+        if index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(text: &str, integer: bool) -> Result<Axis> {
+        let spec: AxisSpec = toml::from_str(text).unwrap();
+        Axis::parse(&spec, integer)
+    }
+
+    #[test]
+    fn a_range_has_no_drift() {
+        let a = axis("path = \"x\"\nfrom = 1.0\nto = 2.4\nstep = 0.1\n", false).unwrap();
+        let AxisValues::Float(v) = &a.values else {
+            panic!()
+        };
+        assert_eq!(v.len(), 15);
+        assert_eq!(v[14], 2.4);
+        assert_eq!(v[3], 1.3);
+        assert_eq!(v[7], 1.7);
+        let b = axis("path = \"x\"\nfrom = 0.3\nto = 0.9\nstep = 0.15\n", false).unwrap();
+        assert_eq!(b.values, AxisValues::Float(vec![0.3, 0.45, 0.6, 0.75, 0.9]));
+    }
+
+    #[test]
+    fn integer_ranges_and_lists() {
+        let a = axis("path = \"s\"\nfrom = 90\nto = 120\nstep = 15\n", true).unwrap();
+        assert_eq!(a.values, AxisValues::Integer(vec![90, 105, 120]));
+        let err = axis("path = \"s\"\nvalues = [90, 100.5]\n", true).unwrap_err();
+        assert!(err.to_string().contains("non-integer value 100.5"), "{err}");
+        let f = axis("path = \"x\"\nvalues = [4, 4.5]\n", false).unwrap();
+        assert_eq!(f.values, AxisValues::Float(vec![4.0, 4.5]));
+    }
+
+    #[test]
+    fn bad_axes_are_named() {
+        let cases = [
+            ("values = []", "no values"),
+            ("from = 1.0\nto = 2.0\nstep = 0.0", "step must be positive"),
+            ("from = 2.0\nto = 1.0\nstep = 0.5", "range is empty"),
+            ("values = [1.0, 1.0]", "listed twice"),
+            ("values = [\"a\"]", "finite numbers"),
+            ("from = 1.0\nstep = 0.5", "either"),
+        ];
+        for (body, expected) in cases {
+            let err = axis(&format!("path = \"a.b\"\n{body}\n"), false).unwrap_err();
+            let text = err.to_string();
+            assert!(text.starts_with("sweep.axes.a.b: "), "{text}");
+            assert!(text.contains(expected), "{text}");
+        }
+    }
+
+    #[test]
+    fn last_axis_is_fastest() {
+        let a = axis("path = \"a\"\nvalues = [1, 2]\n", true).unwrap();
+        let b = axis("path = \"b\"\nvalues = [1, 2, 3]\n", true).unwrap();
+        let grid = Grid::new(vec![a, b]).unwrap();
+        assert_eq!(grid.size(), 6);
+        assert_eq!(grid.indices(0), [0, 0]);
+        assert_eq!(grid.indices(1), [0, 1]);
+        assert_eq!(grid.indices(3), [1, 0]);
+        assert_eq!(grid.indices(5), [1, 2]);
+    }
+
+    #[test]
+    fn shards_cover_the_grid_exactly_once() {
+        for size in [0u64, 1, 7, 10, 3001] {
+            let mut next = 0;
+            for index in 0..3 {
+                let r = Shard { index, count: 3 }.range(size);
+                assert_eq!(r.start, next);
+                next = r.end;
+            }
+            assert_eq!(next, size);
+        }
+        assert_eq!(
+            "1/3".parse::<Shard>().unwrap(),
+            Shard { index: 1, count: 3 }
+        );
+        assert!("3/3".parse::<Shard>().is_err());
+        assert!("x".parse::<Shard>().is_err());
+    }
+}

@@ -1,0 +1,276 @@
+//! What a sweep writes: one CSV row per design, the run summary, and the
+//! merge of shard outputs.
+//!
+//! Columns, in order: `design_id`; every swept field under its dotted path;
+//! every metric of the vehicle (names with units, [`super::METRICS`]);
+//! `req_<requirement>` = `pass`/`fail` for every requirement of MODEL.md
+//! §15; `total_violation` — Σ over the constraints of the shortfall over
+//! |target| (0 when all pass, `inf` when a value is never reached);
+//! `feasible`; `failure` — why a design could not be evaluated (only in
+//! `all.csv`). Numbers are Rust's shortest round-trip form, so the same
+//! design prints the same bytes whatever the threads or shards, and parses
+//! back to the same value. A missing value is an empty cell.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::pareto::{objective_key, Candidate};
+use super::run::Tally;
+use super::{Shard, Sweep};
+use crate::error::{Error, Result};
+use crate::metrics::REQUIREMENT_NAMES;
+
+/// Name of the design-id column.
+pub const DESIGN_ID: &str = "design_id";
+/// Name of the total-violation column.
+pub const TOTAL_VIOLATION: &str = "total_violation";
+/// Name of the feasibility column.
+pub const FEASIBLE: &str = "feasible";
+/// Name of the failure-reason column.
+pub const FAILURE: &str = "failure";
+
+/// One design: its CSV record and what the Pareto filter needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignRow {
+    /// The design's id.
+    pub design_id: u64,
+    /// Objective keys (see [`objective_key`]).
+    pub objectives: Vec<f64>,
+    /// Total normalised constraint violation (0 when feasible).
+    pub violation: f64,
+    /// Whether every constraint passes.
+    pub feasible: bool,
+    /// The CSV fields, in [`header`] order.
+    pub record: Vec<String>,
+}
+
+impl Candidate for DesignRow {
+    fn design_id(&self) -> u64 {
+        self.design_id
+    }
+
+    fn objectives(&self) -> &[f64] {
+        &self.objectives
+    }
+}
+
+/// The CSV header of a sweep's rows.
+pub fn header(sweep: &Sweep) -> Vec<String> {
+    let mut columns = vec![DESIGN_ID.to_string()];
+    columns.extend(sweep.grid.axes.iter().map(|a| a.path.clone()));
+    columns.extend(sweep.metrics.iter().map(|m| m.name.to_string()));
+    columns.extend(REQUIREMENT_NAMES.iter().map(|r| format!("req_{r}")));
+    columns.extend([TOTAL_VIOLATION, FEASIBLE, FAILURE].map(String::from));
+    columns
+}
+
+/// A number as CSV text: shortest round-trip form, empty when missing.
+pub fn number_text(value: Option<f64>) -> String {
+    value.map_or_else(String::new, |v| v.to_string())
+}
+
+/// Where the front columns are in a header.
+#[derive(Debug, Clone)]
+pub struct Columns {
+    width: usize,
+    design_id: usize,
+    objectives: Vec<usize>,
+    violation: usize,
+    feasible: usize,
+}
+
+impl Columns {
+    /// Finds the columns the front needs in `header`.
+    pub fn find(header: &[String], objectives: &[String]) -> Result<Self> {
+        let at = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| Error::invalid("front.csv", format!("has no `{name}` column")))
+        };
+        Ok(Columns {
+            width: header.len(),
+            design_id: at(DESIGN_ID)?,
+            objectives: objectives.iter().map(|o| at(o)).collect::<Result<_>>()?,
+            violation: at(TOTAL_VIOLATION)?,
+            feasible: at(FEASIBLE)?,
+        })
+    }
+
+    /// The design of a CSV record read back from a front file.
+    pub fn row(&self, record: Vec<String>) -> Result<DesignRow> {
+        let bad = |what: &str| Error::invalid("front.csv", format!("bad {what} in row {record:?}"));
+        if record.len() != self.width {
+            return Err(bad("number of fields"));
+        }
+        let design_id = record[self.design_id].parse().map_err(|_| bad(DESIGN_ID))?;
+        let number = |i: usize| -> Result<Option<f64>> {
+            match record[i].as_str() {
+                "" => Ok(None),
+                text => text
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| bad(&format!("number `{text}`"))),
+            }
+        };
+        let objectives = self
+            .objectives
+            .iter()
+            .map(|&i| number(i).map(objective_key))
+            .collect::<Result<_>>()?;
+        let violation = objective_key(number(self.violation)?);
+        let feasible = record[self.feasible] == "true";
+        Ok(DesignRow {
+            design_id,
+            objectives,
+            violation,
+            feasible,
+            record,
+        })
+    }
+}
+
+/// Which designs the front holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrontKind {
+    /// The Pareto front of the feasible designs.
+    Feasible,
+    /// No design is feasible: the front of the designs with the smallest
+    /// total normalised violation (flagged).
+    LeastViolation,
+    /// No design could be evaluated.
+    Empty,
+}
+
+/// Designs that failed for one reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FailureCount {
+    /// How many.
+    pub designs: u64,
+    /// The first of them.
+    pub first_design_id: u64,
+    /// Its error message.
+    pub first_message: String,
+}
+
+impl FailureCount {
+    /// Adds the failures of `other` (the same reason).
+    pub fn merge(&mut self, other: FailureCount) {
+        self.designs += other.designs;
+        if other.first_design_id < self.first_design_id {
+            self.first_design_id = other.first_design_id;
+            self.first_message = other.first_message;
+        }
+    }
+}
+
+/// The run summary (`summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Vehicle name.
+    pub vehicle: String,
+    /// Hash of the grid and base vehicle ([`Sweep::grid_hash`]).
+    pub grid_hash: String,
+    /// The shard evaluated (0/1 for a whole grid or a merge).
+    pub shard: Shard,
+    /// Number of shards merged into this summary (0: a run).
+    pub merged_shards: u64,
+    /// Designs in the whole grid.
+    pub grid_designs: u64,
+    /// Designs evaluated (this shard's range).
+    pub designs_evaluated: u64,
+    /// Designs that pass every constraint.
+    pub designs_feasible: u64,
+    /// Designs that could not be built or cannot follow a cycle.
+    pub designs_failed: u64,
+    /// Designs on the written front.
+    pub designs_on_front: u64,
+    /// What the front holds.
+    pub front: FrontKind,
+    /// The smallest total violation, when no design is feasible.
+    pub least_violation: Option<f64>,
+    /// Failed designs by reason.
+    pub failures: BTreeMap<String, FailureCount>,
+    /// Objective metric names (minimised).
+    pub objectives: Vec<String>,
+    /// Requirement names used as constraints.
+    pub constraints: Vec<String>,
+    /// Wall time, s (summed over the shards of a merge).
+    pub wall_time_s: f64,
+    /// Designs evaluated per second of wall time.
+    pub designs_per_s: f64,
+}
+
+/// One shard's output, read back for a merge.
+#[derive(Debug, Clone)]
+pub struct ShardFront {
+    /// Where it came from (for messages).
+    pub source: String,
+    /// Its summary.
+    pub summary: Summary,
+    /// Its front rows.
+    pub rows: Vec<DesignRow>,
+}
+
+/// The front of the union of all N shards of one grid, with a summary whose
+/// counts (and wall time) are the shards' sums. Fails unless every shard
+/// 0..N of the same grid hash is given exactly once.
+pub fn merge(parts: Vec<ShardFront>) -> Result<(Vec<DesignRow>, Summary)> {
+    let first = parts
+        .first()
+        .ok_or_else(|| Error::invalid("shards", "no shard outputs given"))?
+        .summary
+        .clone();
+    check_shards(&parts, &first)?;
+    let merged_shards = parts.len() as u64;
+    let (mut tally, mut wall_time_s) = (Tally::new(false), 0.0);
+    for part in parts {
+        wall_time_s += part.summary.wall_time_s;
+        tally = tally.merge(Tally::from_shard(part.summary, part.rows));
+    }
+    let (front, mut summary) = tally.finish(first, wall_time_s);
+    summary.merged_shards = merged_shards;
+    Ok((front, summary))
+}
+
+fn check_shards(parts: &[ShardFront], first: &Summary) -> Result<()> {
+    let count = first.shard.count;
+    let mut seen: Vec<Option<&str>> = vec![None; count as usize];
+    for part in parts {
+        let s = &part.summary;
+        if s.grid_hash != first.grid_hash {
+            return Err(Error::invalid(
+                "grid_hash",
+                format!(
+                    "{} is a shard of another grid ({}) than {} ({})",
+                    part.source, s.grid_hash, parts[0].source, first.grid_hash
+                ),
+            ));
+        }
+        if s.shard.count != count || s.shard.index >= count {
+            return Err(Error::invalid(
+                "shard",
+                format!("{} is shard {}, not one of {count}", part.source, s.shard),
+            ));
+        }
+        let slot = &mut seen[s.shard.index as usize];
+        if let Some(other) = slot.replace(&part.source) {
+            return Err(Error::invalid(
+                "shard",
+                format!(
+                    "shard {} is given twice: {other} and {}",
+                    s.shard, part.source
+                ),
+            ));
+        }
+    }
+    match seen.iter().position(Option::is_none) {
+        Some(missing) => Err(Error::invalid(
+            "shard",
+            format!("shard {missing}/{count} is missing"),
+        )),
+        None => Ok(()),
+    }
+}

@@ -8,6 +8,16 @@
 
 use crate::error::{Error, Result};
 
+/// A position on a table's axis: the lower point's index and the weight of
+/// the upper one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// Index of the point at or below the position.
+    pub lower: usize,
+    /// Weight of the next point, in [0, 1].
+    pub weight: f64,
+}
+
 /// A validated 1-D table y(x): strictly increasing finite x, finite y of the
 /// same length, at least two points. Units are those of the caller's axes.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,17 +66,39 @@ impl Table1D {
     /// allocate; a NaN `x` gives NaN (never a panic).
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
+        self.value_at(self.segment(x))
+    }
+
+    /// Where `x` falls on the axis, to evaluate several tables that share it
+    /// with one search.
+    #[inline]
+    pub fn segment(&self, x: f64) -> Segment {
         let n = self.x.len();
         if x <= self.x[0] {
-            return self.y[0];
+            return Segment {
+                lower: 0,
+                weight: 0.0,
+            };
         }
         if x >= self.x[n - 1] {
-            return self.y[n - 1];
+            return Segment {
+                lower: n - 2,
+                weight: 1.0,
+            };
         }
         let i = self.x.partition_point(|&xi| xi <= x).clamp(1, n - 1);
         let (x0, x1) = (self.x[i - 1], self.x[i]);
-        let (y0, y1) = (self.y[i - 1], self.y[i]);
-        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        Segment {
+            lower: i - 1,
+            weight: (x - x0) / (x1 - x0),
+        }
+    }
+
+    /// The value at a [`Segment`] of this table's axis (or of an identical one).
+    #[inline]
+    pub fn value_at(&self, segment: Segment) -> f64 {
+        let (y0, y1) = (self.y[segment.lower], self.y[segment.lower + 1]);
+        y0 + (y1 - y0) * segment.weight
     }
 
     /// The axis values, strictly increasing.

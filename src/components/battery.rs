@@ -37,7 +37,7 @@ use crate::units::C_PER_AH;
 
 mod cell;
 
-pub use cell::{Cell, CellSource, CellSpec, A123_AMP20_TOML};
+pub use cell::{Cell, CellSource, CellSpec, CellState, A123_AMP20_TOML};
 
 /// An electrochemical energy store seen from its terminals.
 pub trait Battery {
@@ -307,12 +307,49 @@ impl Battery for CellPack {
     }
 
     fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64) {
-        let v_oc = self.open_circuit_voltage_v(soc);
+        self.window_limits_with(&self.electrical_state(soc), soc, soc_min, soc_max, dt_s)
+    }
+
+    fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep {
+        self.step_with(&self.electrical_state(soc), soc, terminal_power_w, dt_s)
+    }
+}
+
+/// A pack's electrical state at one SOC (one table search for all three).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackElectrical {
+    /// Open-circuit voltage, V.
+    pub v_oc: f64,
+    /// Charge resistance, Ω.
+    pub r_charge_ohm: f64,
+    /// Discharge resistance, Ω.
+    pub r_discharge_ohm: f64,
+}
+
+impl CellPack {
+    /// OCV and resistances of the pack at `soc`.
+    #[inline]
+    pub fn electrical_state(&self, soc: f64) -> PackElectrical {
+        let cell = self.cell.state(soc);
+        PackElectrical {
+            v_oc: f64::from(self.series) * cell.ocv_v,
+            r_charge_ohm: self.resistance_factor * cell.r_charge_ohm,
+            r_discharge_ohm: self.resistance_factor * cell.r_discharge_ohm,
+        }
+    }
+
+    /// [`Battery::window_power_limits_w`] from a state already looked up.
+    #[inline]
+    pub fn window_limits_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        soc_min: f64,
+        soc_max: f64,
+        dt_s: f64,
+    ) -> (f64, f64) {
+        let (v_oc, r_dis, r_chg) = (state.v_oc, state.r_discharge_ohm, state.r_charge_ohm);
         let coulombs_per_s = self.capacity_c / dt_s;
-        let (r_dis, r_chg) = (
-            self.discharge_resistance_ohm(soc),
-            self.charge_resistance_ohm(soc),
-        );
         let discharge_a = self
             .discharge_limit_a(v_oc, r_dis)
             .min(((soc - soc_min) * coulombs_per_s).max(0.0));
@@ -325,13 +362,21 @@ impl Battery for CellPack {
         )
     }
 
-    fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep {
-        let v_oc = self.open_circuit_voltage_v(soc);
+    /// [`Battery::step`] from a state already looked up.
+    #[inline]
+    pub fn step_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        terminal_power_w: f64,
+        dt_s: f64,
+    ) -> BatteryStep {
+        let v_oc = state.v_oc;
         let (r_ohm, limit_a) = if terminal_power_w >= 0.0 {
-            let r_ohm = self.discharge_resistance_ohm(soc);
+            let r_ohm = state.r_discharge_ohm;
             (r_ohm, self.discharge_limit_a(v_oc, r_ohm))
         } else {
-            let r_ohm = self.charge_resistance_ohm(soc);
+            let r_ohm = state.r_charge_ohm;
             (r_ohm, -self.charge_limit_a(v_oc, r_ohm))
         };
         let over = terminal_power_w.abs() > power_at_current(v_oc, r_ohm, limit_a).abs();

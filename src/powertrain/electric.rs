@@ -14,7 +14,7 @@
 //! discharge at the bottom (a battery-limited step). Nothing here allocates
 //! or builds errors per step.
 
-use crate::components::battery::{Battery, BatteryStep, CellPack};
+use crate::components::battery::{Battery, BatteryStep, CellPack, PackElectrical};
 use crate::components::motor::{Motor, WillansMotor};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::CycleForces;
@@ -100,9 +100,14 @@ impl Electric {
         r_w: f64,
     ) -> ElectricStep {
         let speed = self.reduction.input_speed_radps(0, step.speed_mps, r_w);
-        let (max_dis_w, max_chg_w) =
-            self.battery
-                .window_power_limits_w(soc, self.window.min, self.window.max, step.dt_s);
+        let state = self.battery.electrical_state(soc);
+        let (max_dis_w, max_chg_w) = self.battery.window_limits_with(
+            &state,
+            soc,
+            self.window.min,
+            self.window.max,
+            step.dt_s,
+        );
         let over_speed = speed > self.motor.max_speed_radps();
         let wheel_w = force_n * step.speed_mps;
         let torque_nm = match kind {
@@ -115,8 +120,17 @@ impl Electric {
             }
             StepKind::Braking => 0.0,
         };
-        let mut served =
-            self.electric_point(speed, torque_nm, max_dis_w, max_chg_w, soc, step.dt_s);
+        let mut served = self.electric_point(
+            speed,
+            torque_nm,
+            &BatteryLimits {
+                state,
+                max_discharge_w: max_dis_w,
+                max_charge_w: max_chg_w,
+            },
+            soc,
+            step.dt_s,
+        );
         served.over_speed = over_speed && kind != StepKind::Standstill;
         let delivered_w =
             self.reduction.wheel_force_n(0, served.motor_torque_nm, r_w) * step.speed_mps;
@@ -139,11 +153,11 @@ impl Electric {
         &self,
         speed: f64,
         torque_nm: f64,
-        max_dis_w: f64,
-        max_chg_w: f64,
+        limits: &BatteryLimits,
         soc: f64,
         dt_s: f64,
     ) -> ElectricStep {
+        let (max_dis_w, max_chg_w) = (limits.max_discharge_w, limits.max_charge_w);
         let acc_w = self.electrical.accessory_w;
         let (mut torque, mut motor_w) = (0.0, 0.0);
         if speed > 0.0 && speed <= self.motor.max_speed_radps() {
@@ -166,7 +180,7 @@ impl Electric {
         }
         let asked_w = motor_w + acc_w;
         let terminal_w = asked_w.min(max_dis_w).max(-max_chg_w);
-        let battery = self.battery.step(soc, terminal_w, dt_s);
+        let battery = self.battery.step_with(&limits.state, soc, terminal_w, dt_s);
         ElectricStep {
             motor_speed_radps: speed,
             motor_torque_nm: torque,
@@ -226,6 +240,13 @@ impl Electric {
         }
         distance_m
     }
+}
+
+/// The battery at the start of a step: its state and window limits.
+struct BatteryLimits {
+    state: PackElectrical,
+    max_discharge_w: f64,
+    max_charge_w: f64,
 }
 
 /// Sums of an electric powertrain over one cycle (SI).

@@ -13,7 +13,7 @@
 //! convex function of its terminal power ([`PackState::chemical_w`]), which is
 //! what makes a few candidates per gear enough for ECMS.
 
-use crate::components::battery::{Battery, BatteryStep, CellPack};
+use crate::components::battery::{Battery, BatteryStep, CellPack, PackElectrical};
 use crate::components::engine::{Engine, SpeedPoint, WillansEngine};
 use crate::components::motor::{Motor, MotorSpeedLine, WillansMotor};
 use crate::components::transmission::{Gearbox, Transmission};
@@ -75,6 +75,16 @@ pub struct PackState {
 }
 
 impl PackState {
+    /// The pack's OCV and resistances.
+    #[inline]
+    pub fn electrical(&self) -> PackElectrical {
+        PackElectrical {
+            v_oc: self.v_oc,
+            r_charge_ohm: self.r_charge_ohm,
+            r_discharge_ohm: self.r_discharge_ohm,
+        }
+    }
+
     /// Chemical power V_oc·I for terminal power `terminal_w` (> 0 discharge), W.
     #[inline]
     pub fn chemical_w(&self, terminal_w: f64) -> f64 {
@@ -188,13 +198,14 @@ impl Parallel {
     /// The battery's state at `soc` for a step of `dt_s`.
     #[inline]
     pub fn pack_state(&self, soc: f64, dt_s: f64) -> PackState {
+        let state = self.battery.electrical_state(soc);
         let (max_discharge_w, max_charge_w) =
             self.battery
-                .window_power_limits_w(soc, self.window.min, self.window.max, dt_s);
+                .window_limits_with(&state, soc, self.window.min, self.window.max, dt_s);
         PackState {
-            v_oc: self.battery.open_circuit_voltage_v(soc),
-            r_discharge_ohm: self.battery.discharge_resistance_ohm(soc),
-            r_charge_ohm: self.battery.charge_resistance_ohm(soc),
+            v_oc: state.v_oc,
+            r_discharge_ohm: state.r_discharge_ohm,
+            r_charge_ohm: state.r_charge_ohm,
             max_discharge_w,
             max_charge_w,
         }
@@ -378,7 +389,9 @@ impl Parallel {
                 .propulsion(self, demand, &pack, soc)
                 .unwrap_or_else(|| self.full_assist(demand, &pack)),
         };
-        served.battery = self.battery.step(soc, served.terminal_w, step.dt_s);
+        served.battery =
+            self.battery
+                .step_with(&pack.electrical(), soc, served.terminal_w, step.dt_s);
         served
     }
 

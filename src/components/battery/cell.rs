@@ -177,6 +177,18 @@ impl Cell {
         self.max_current_a
     }
 
+    /// OCV and both resistances at `soc` with one table search (the three
+    /// tables share the SOC axis).
+    #[inline]
+    pub fn state(&self, soc: f64) -> CellState {
+        let at = self.ocv_v.segment(soc);
+        CellState {
+            ocv_v: self.ocv_v.value_at(at),
+            r_charge_ohm: self.r_charge_ohm.value_at(at),
+            r_discharge_ohm: self.r_discharge_ohm.value_at(at),
+        }
+    }
+
     /// Open-circuit voltage at `soc`, V.
     #[inline]
     pub fn ocv_v(&self, soc: f64) -> f64 {
@@ -194,6 +206,17 @@ impl Cell {
     pub fn discharge_resistance_ohm(&self, soc: f64) -> f64 {
         self.r_discharge_ohm.eval(soc)
     }
+}
+
+/// A cell's electrical state at one SOC.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellState {
+    /// Open-circuit voltage, V.
+    pub ocv_v: f64,
+    /// Charge resistance, Ω.
+    pub r_charge_ohm: f64,
+    /// Discharge resistance, Ω.
+    pub r_discharge_ohm: f64,
 }
 
 /// Where a pack's cell comes from: a cell file (a path string, relative to

@@ -236,6 +236,9 @@ fn inline_cell_files(table: &mut toml::Table) -> Result<()> {
 }
 
 fn parse_grid(specs: &[grid::AxisSpec], table: &toml::Table) -> Result<Grid> {
+    if specs.is_empty() {
+        return Err(Error::invalid("sweep.axes", "name at least one axis"));
+    }
     let axes = specs
         .iter()
         .map(|a| Axis::parse(a, is_integer_axis(table, a)?))

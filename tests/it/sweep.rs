@@ -272,6 +272,10 @@ fn bad_sweeps_are_one_line_errors_naming_the_axis() {
         &["sweep", vehicle("bev.toml").to_str().unwrap()],
     );
     assert!(err.contains("no [sweep] table"), "{err}");
+    let sweep = "objectives = [\"range_km\"]\naxes = []";
+    let file = sweep_file(tmp.path(), "bad.toml", "bev.toml", sweep);
+    let err = pevsize_error(tmp.path(), &["sweep", file.to_str().unwrap()]);
+    assert!(err.contains("sweep.axes: name at least one axis"), "{err}");
 }
 
 #[test]

@@ -1,10 +1,8 @@
-//! Sweep throughput (designs/s): a fixed sub-grid of the shipped HR-V sweep
-//! (every 2nd displacement, every 4th final drive, 3 ratio scales: 8 × 6 × 3 =
-//! 144 designs) on a rayon pool of 1 and of 2 threads.
-//!
-//! PHEV hook: when `vehicles/phev.toml` ships its `[sweep]`, add
-//! `("phev", "phev.toml", PHEV_SUB_GRID)` to `SUB_GRIDS` with a sub-grid of a
-//! similar cost.
+//! Sweep throughput (designs/s) on a rayon pool of 1 and of 2 threads, for
+//! fixed sub-grids of the shipped sweeps: the HR-V (every 2nd displacement,
+//! every 4th final drive, 3 ratio scales: 8 × 6 × 3 = 144 designs) and the
+//! PHEV (2 engines × 2 motors × 3 packs = 12 designs; a PHEV design costs
+//! about 40 HR-V designs: CD passes and SOC-balanced CS runs).
 
 use std::path::Path;
 
@@ -19,8 +17,18 @@ const HRV_SUB_GRID: &str = r#"axes = [
   { path = "transmission.ratio_scale", values = [0.8, 1.0, 1.2] },
 ]"#;
 
+/// The PHEV sub-grid.
+const PHEV_SUB_GRID: &str = r#"axes = [
+  { path = "engine.displacement_l", values = [1.2, 1.6] },
+  { path = "motor.power_scale", values = [0.8, 1.2] },
+  { path = "battery.parallel", values = [1, 2, 3] },
+]"#;
+
 /// (name, vehicle file, `[sweep]` overrides).
-const SUB_GRIDS: [(&str, &str, &str); 1] = [("hrv", "hrv.toml", HRV_SUB_GRID)];
+const SUB_GRIDS: [(&str, &str, &str); 2] = [
+    ("hrv", "hrv.toml", HRV_SUB_GRID),
+    ("phev", "phev.toml", PHEV_SUB_GRID),
+];
 
 fn sub_grid(file: &str, overrides: &str) -> Sweep {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -5,17 +5,19 @@
 //! figure of a plug-in hybrid) is one more entry. Every name carries its unit.
 
 use crate::error::{Error, Result};
-use crate::sim::evaluate::{VehicleReport, WeightedElectric, WeightedFuel};
+use crate::sim::evaluate::{VehicleReport, WeightedElectric, WeightedFuel, WeightedHybrid};
 
 /// What a vehicle needs for a metric to exist.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Needs {
     /// Every vehicle.
     Always,
-    /// A vehicle with an `[engine]` (fuel figures).
+    /// A conventional vehicle: an `[engine]` and no `[motor]` (fuel figures).
     Engine,
-    /// A vehicle with a `[battery]` (electricity figures).
+    /// A battery-electric vehicle: a `[battery]` and no `[engine]`.
     Battery,
+    /// A hybrid: an `[engine]` and a `[motor]` (UF-weighted figures).
+    Hybrid,
 }
 
 impl Needs {
@@ -23,8 +25,9 @@ impl Needs {
     pub fn met_by(self, table: &toml::Table) -> bool {
         match self {
             Needs::Always => true,
-            Needs::Engine => table.contains_key("engine"),
-            Needs::Battery => table.contains_key("battery"),
+            Needs::Engine => table.contains_key("engine") && !table.contains_key("motor"),
+            Needs::Battery => table.contains_key("battery") && !table.contains_key("engine"),
+            Needs::Hybrid => table.contains_key("engine") && table.contains_key("motor"),
         }
     }
 }
@@ -48,6 +51,21 @@ fn weighted_fuel(r: &VehicleReport) -> Option<&WeightedFuel> {
 
 fn weighted_electric(r: &VehicleReport) -> Option<&WeightedElectric> {
     r.weighted.as_ref().and_then(|w| w.electric.as_ref())
+}
+
+fn weighted_hybrid(r: &VehicleReport) -> Option<&WeightedHybrid> {
+    r.weighted.as_ref().and_then(|w| w.hybrid.as_ref())
+}
+
+/// A hybrid figure of the first cycle (udds505 in the 4-cycle).
+fn first_hybrid_cycle(
+    r: &VehicleReport,
+    get: fn(&crate::sim::hybrid::HybridCycleReport) -> f64,
+) -> Option<f64> {
+    r.cycles
+        .first()
+        .and_then(|(_, c)| c.hybrid.as_ref())
+        .map(get)
 }
 
 fn cycle_sum(r: &VehicleReport, get: fn(&crate::sim::evaluate::CycleReport) -> f64) -> f64 {
@@ -135,6 +153,41 @@ pub const METRICS: &[Metric] = &[
         name: "electricity_ac_wh_per_km",
         needs: Needs::Battery,
         value: |r| weighted_electric(r).map(|e| e.electricity_ac_wh_per_km),
+    },
+    Metric {
+        name: "uf_fuel_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.uf_fuel_wh_per_km),
+    },
+    Metric {
+        name: "uf_electricity_dc_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.uf_electricity_dc_wh_per_km),
+    },
+    Metric {
+        name: "uf_electricity_ac_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.uf_electricity_ac_wh_per_km),
+    },
+    Metric {
+        name: "cs_fuel_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.cs_fuel_wh_per_km),
+    },
+    Metric {
+        name: "cs_mpg",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.cs_mpg),
+    },
+    Metric {
+        name: "electric_range_udds505_km",
+        needs: Needs::Hybrid,
+        value: |r| first_hybrid_cycle(r, |h| h.electric_range_km),
+    },
+    Metric {
+        name: "cd_range_udds505_km",
+        needs: Needs::Hybrid,
+        value: |r| first_hybrid_cycle(r, |h| h.cd_range_km),
     },
     Metric {
         name: "trace_miss_steps",

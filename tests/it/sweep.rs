@@ -296,3 +296,40 @@ fn the_shipped_hrv_sweep_covers_displacement_without_drift() {
     let last = sweep.design(sweep.grid.size() - 1).unwrap();
     assert!(last.test_mass_kg() > sweep.design(0).unwrap().test_mass_kg());
 }
+
+#[test]
+fn a_phev_sweep_over_engine_motor_and_pack_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let small = r#"axes = [
+  { path = "engine.displacement_l", values = [1.2, 1.6] },
+  { path = "motor.power_scale", values = [0.8, 1.2] },
+  { path = "battery.parallel", values = [1, 3] },
+]"#;
+    let file = sweep_file(tmp.path(), "phev_small.toml", "phev.toml", small);
+    let line = run_ok(tmp.path(), &["sweep", file.to_str().unwrap(), "-o", "out"]);
+    assert!(line.starts_with("8 designs, "), "{line}");
+    let s = summary(&tmp.path().join("out"));
+    assert_eq!(
+        s["objectives"][0], "energy_wh_per_km",
+        "inherits the shipped objectives"
+    );
+    assert!(s["designs_feasible"].as_u64().unwrap() > 0, "{s}");
+    let front = read(tmp.path().join("out").join("front.csv"));
+    let header = front.lines().next().unwrap();
+    for column in [
+        "battery.parallel",
+        "uf_fuel_wh_per_km",
+        "cs_fuel_wh_per_km",
+        "electric_range_udds505_km",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "{column} missing from {header}"
+        );
+    }
+    let rows: Vec<&str> = front.lines().skip(1).collect();
+    assert!(
+        !rows.is_empty() && rows.iter().all(|r| !r.contains(",,,")),
+        "{front}"
+    );
+}

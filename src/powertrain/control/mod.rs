@@ -21,7 +21,8 @@ pub use thermostat::Thermostat;
 
 use serde::Deserialize;
 
-use crate::powertrain::parallel::{Demand, HybridStep, PackState, Parallel};
+use crate::components::transmission::Transmission;
+use crate::powertrain::parallel::{Demand, GearState, HybridStep, PackState, Parallel};
 
 /// A propulsion-step policy of the parallel hybrid.
 pub trait Controller {
@@ -77,7 +78,7 @@ pub struct ControlSettings {
     pub thermostat_charge_w: f64,
 }
 
-/// The best of `candidates` by `cost` (ties: the first).
+/// Keeps `step` in `best` when its `cost` is lower (ties: the first kept).
 #[inline]
 pub(crate) fn cheapest(best: &mut Option<(f64, HybridStep)>, cost: f64, step: HybridStep) {
     if best.is_none_or(|(c, _)| cost < c) {
@@ -85,20 +86,33 @@ pub(crate) fn cheapest(best: &mut Option<(f64, HybridStep)>, cost: f64, step: Hy
     }
 }
 
-/// The electric option of every gear with the least battery power.
+/// The cheapest of each gear's `option` (cost, step) over every gear (ties:
+/// the lower gear).
+#[inline]
+pub(crate) fn best_over_gears(
+    pt: &Parallel,
+    demand: &Demand,
+    mut option: impl FnMut(&GearState) -> Option<(f64, HybridStep)>,
+) -> Option<HybridStep> {
+    let mut best = None;
+    for gear in 0..pt.gearbox.gear_count() {
+        if let Some((cost, step)) = option(&pt.gear_state(gear, demand)) {
+            cheapest(&mut best, cost, step);
+        }
+    }
+    best.map(|(_, s)| s)
+}
+
+/// The electric option with the least battery power.
 #[inline]
 pub(crate) fn best_electric(
     pt: &Parallel,
     demand: &Demand,
     pack: &PackState,
 ) -> Option<HybridStep> {
-    let mut best = None;
-    for gear in 0..crate::components::transmission::Transmission::gear_count(&pt.gearbox) {
-        if let Some(step) = pt.electric(&pt.gear_state(gear, demand), pack) {
-            cheapest(&mut best, step.terminal_w, step);
-        }
-    }
-    best.map(|(_, s)| s)
+    best_over_gears(pt, demand, |gs| {
+        pt.electric(gs, pack).map(|s| (s.terminal_w, s))
+    })
 }
 
 /// Engine assist: in each gear the motor gives what it can and the engine
@@ -109,14 +123,8 @@ pub(crate) fn engine_assist(
     demand: &Demand,
     pack: &PackState,
 ) -> Option<HybridStep> {
-    let mut best = None;
-    for gear in 0..crate::components::transmission::Transmission::gear_count(&pt.gearbox) {
-        let gs = pt.gear_state(gear, demand);
-        if let Some((lo, _)) = pt.engine_torque_range(&gs, pack) {
-            if let Some(step) = pt.hybrid(&gs, lo) {
-                cheapest(&mut best, step.fuel_w, step);
-            }
-        }
-    }
-    best.map(|(_, s)| s)
+    best_over_gears(pt, demand, |gs| {
+        let (lo, _) = pt.engine_torque_range(gs, pack)?;
+        pt.hybrid(gs, lo).map(|s| (s.fuel_w, s))
+    })
 }

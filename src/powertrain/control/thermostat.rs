@@ -3,8 +3,7 @@
 //! and charges at a set power in the gear with the least equivalent fuel;
 //! while off the car is electric, the engine assisting only when it must.
 
-use super::{best_electric, cheapest, engine_assist, Controller};
-use crate::components::transmission::Transmission;
+use super::{best_electric, best_over_gears, engine_assist, Controller};
 use crate::powertrain::parallel::{Demand, HybridStep, PackState, Parallel};
 
 /// The thermostat strategy with its on/off state.
@@ -24,19 +23,13 @@ pub struct Thermostat {
 
 impl Thermostat {
     fn while_on(&self, pt: &Parallel, demand: &Demand, pack: &PackState) -> Option<HybridStep> {
-        let mut best = None;
-        for gear in 0..pt.gearbox.gear_count() {
-            let gs = pt.gear_state(gear, demand);
-            let Some((lo, hi)) = pt.engine_torque_range(&gs, pack) else {
-                continue;
-            };
+        best_over_gears(pt, demand, |gs| {
+            let (lo, hi) = pt.engine_torque_range(gs, pack)?;
             let wanted_nm = gs.input_torque_nm + self.charge_w / gs.speed_radps;
-            if let Some(step) = pt.hybrid(&gs, wanted_nm.clamp(lo, hi)) {
-                let cost = step.fuel_w + self.equivalence_factor * pack.chemical_w(step.terminal_w);
-                cheapest(&mut best, cost, step);
-            }
-        }
-        best.map(|(_, s)| s)
+            let step = pt.hybrid(gs, wanted_nm.clamp(lo, hi))?;
+            let cost = step.fuel_w + self.equivalence_factor * pack.chemical_w(step.terminal_w);
+            Some((cost, step))
+        })
     }
 }
 

@@ -14,6 +14,9 @@ use std::sync::OnceLock;
 use crate::error::{Error, Result};
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
 
+/// Highest plausible cycle speed, m/s (540 km/h): anything faster is a unit slip.
+pub const MAX_SPEED_MPS: f64 = 150.0;
+
 /// A sampled speed trace: strictly increasing times, speeds ≥ 0, road grade.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveCycle {
@@ -66,6 +69,15 @@ impl DriveCycle {
         }
         if let Some(i) = grade.iter().position(|g| !g.is_finite()) {
             return Err(fail(format!("grade at sample {i} is {}", grade[i])));
+        }
+        if let Some(i) = speed_mps.iter().position(|v| *v > MAX_SPEED_MPS) {
+            return Err(fail(format!(
+                "speed at sample {i} is {} m/s, above the {MAX_SPEED_MPS} m/s a road vehicle cycle can have (wrong unit?)",
+                speed_mps[i]
+            )));
+        }
+        if speed_mps.iter().all(|v| *v == 0.0) {
+            return Err(fail("the vehicle never moves (every speed is 0)".into()));
         }
         Ok(DriveCycle {
             name,

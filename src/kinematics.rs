@@ -42,15 +42,18 @@ impl Scheme {
 
     /// Classifies a step from its kinematics and its wheel power `wheel_power_w`.
     ///
-    /// In `backward`, a step on a downhill grade that still needs no traction
-    /// (a ≥ 0 but P < 0) is treated as braking, so that no step demands a
-    /// negative propulsion power.
+    /// `backward` follows the report on the flat: a < 0 is braking (its |P|
+    /// is braking energy). On grades it follows the power instead where the
+    /// report's rule would be unphysical: a downhill step with a ≥ 0 that
+    /// needs no traction (P < 0) is braking, and an uphill step that slows
+    /// down but still needs traction (P > 0) is propulsion.
     pub fn classify(self, step: &Step, wheel_power_w: f64) -> StepKind {
         if step.speed_mps == 0.0 {
             return StepKind::Standstill;
         }
         let propulsion = match self {
             Scheme::Midpoint => wheel_power_w > 0.0,
+            Scheme::Backward if step.sin_grade > 0.0 => wheel_power_w > 0.0,
             Scheme::Backward => step.accel_mps2 >= 0.0 && wheel_power_w >= 0.0,
         };
         if propulsion {
@@ -238,6 +241,27 @@ mod tests {
             Scheme::Backward.classify(&steps[0], 10.0),
             StepKind::Propulsion
         );
+    }
+
+    #[test]
+    fn backward_uphill_deceleration_that_needs_traction_is_propulsion() {
+        let uphill = Step {
+            dt_s: 1.0,
+            speed_mps: 20.0,
+            accel_mps2: -0.1,
+            sin_grade: 0.06,
+            cos_grade: 0.998,
+        };
+        assert_eq!(
+            Scheme::Backward.classify(&uphill, 20_000.0),
+            StepKind::Propulsion
+        );
+        let flat = Step {
+            sin_grade: 0.0,
+            cos_grade: 1.0,
+            ..uphill
+        };
+        assert_eq!(Scheme::Backward.classify(&flat, 2_000.0), StepKind::Braking);
     }
 
     #[test]

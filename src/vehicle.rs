@@ -33,8 +33,9 @@ pub const ECOCAR_GLIDER_TOML: &str = include_str!("../vehicles/glider.toml");
 pub struct Simulation {
     /// Discretisation scheme (MODEL.md §2).
     pub scheme: Scheme,
-    /// Simulation step, s; finer than the cycle's step resamples it.
-    pub dt_s: f64,
+    /// Simulation step, s: finer than a cycle's own step resamples it; by
+    /// default every cycle runs at its own step.
+    pub dt_s: Option<f64>,
     /// Gear-choice strategy over cycles.
     pub shift: Shift,
     /// Fuel the idling engine at standstill (and accessories while braking).
@@ -51,7 +52,7 @@ impl Default for Simulation {
     fn default() -> Self {
         Simulation {
             scheme: Scheme::Midpoint,
-            dt_s: 1.0,
+            dt_s: None,
             shift: Shift::Economy,
             idle_fuel: true,
             fuel_cutoff: true,
@@ -63,7 +64,9 @@ impl Default for Simulation {
 
 impl Simulation {
     fn validate(&self) -> Result<()> {
-        require_positive("simulation.dt_s", self.dt_s)?;
+        if let Some(dt_s) = self.dt_s {
+            require_positive("simulation.dt_s", dt_s)?;
+        }
         require_positive("simulation.wot_dt_s", self.wot_dt_s)?;
         require_non_negative("simulation.min_rpm_in_gear_rpm", self.min_rpm_in_gear_rpm)
     }
@@ -376,7 +379,12 @@ impl Vehicle {
             scheme,
             weighted: WheelEnergy::weighted(&columns, &weights),
             max: WheelEnergy::max(&columns),
-            requirement_power_kw: RequirementPowers::evaluate(&self.glider, mass_kg, scheme, dt_s)?,
+            requirement_power_kw: RequirementPowers::evaluate(
+                &self.glider,
+                mass_kg,
+                scheme,
+                dt_s.unwrap_or(1.0),
+            )?,
             cycles,
         })
     }

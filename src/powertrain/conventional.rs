@@ -226,7 +226,7 @@ impl Conventional {
                     fuel_w: point.fuel_power_w(point.max_torque_nm),
                     clutch_torque_nm: clutch_nm,
                     slip_w: clutch_nm * (speed - lock),
-                    deficit_w: demand_w - wheel_w,
+                    deficit_w: (demand_w - wheel_w).max(0.0),
                     accessory_w: self.accessory_w,
                 };
             }
@@ -257,7 +257,21 @@ impl Conventional {
                 )
             }
         };
-        served.unwrap_or_else(|| self.full_load_fallback(force_n * speed_mps, speed_mps, r_w))
+        // The drivability floor yields to the demand before the trace does.
+        let floorless = || match self.control.shift {
+            Shift::Economy => self.drive(
+                0..self.gearbox.gear_count(),
+                force_n,
+                self.accessory_w,
+                speed_mps,
+                r_w,
+                false,
+            ),
+            Shift::Lowest => None,
+        };
+        served
+            .or_else(floorless)
+            .unwrap_or_else(|| self.full_load_fallback(force_n * speed_mps, speed_mps, r_w))
     }
 
     /// The EcoCAR report's gear: the lowest that reaches `speed_mps` below redline.
@@ -267,13 +281,14 @@ impl Conventional {
     }
 
     /// Serves a braking step whose wheel power is `wheel_power_w` (≤ 0 in
-    /// `midpoint`; its magnitude is the braking power).
+    /// `midpoint`; a `backward` braking step may have P > 0, from which no
+    /// accessory power can be recovered).
     pub fn braking(&self, wheel_power_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
         if !self.control.idle_fuel {
             return EngineStep::default();
         }
         let recovered_w = if self.control.fuel_cutoff {
-            (wheel_power_w.abs() * self.gearbox.efficiency()).min(self.accessory_w)
+            ((-wheel_power_w).max(0.0) * self.gearbox.efficiency()).min(self.accessory_w)
         } else {
             0.0
         };

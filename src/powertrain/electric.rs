@@ -222,11 +222,13 @@ impl Electric {
 
     /// Range from the top of the SOC window repeating the cycle until the
     /// SOC reaches the bottom or the battery cannot deliver the demand
-    /// (interpolated within the last step), m. Gives up after `max_passes`.
+    /// (interpolated within the last step), m; infinite when a pass does not
+    /// lower the SOC. Gives up after `max_passes`.
     pub fn range_m(&self, forces: &CycleForces, mass_kg: f64, r_w: f64, max_passes: usize) -> f64 {
         let kin = forces.kinematics();
         let (mut soc, mut distance_m) = (self.window.max, 0.0);
         for _ in 0..max_passes {
+            let soc_at_start = soc;
             for (step, terms) in kin.steps().iter().zip(forces.terms()) {
                 let force_n = terms.force_n(mass_kg);
                 let kind = kin.scheme().classify(step, force_n * step.speed_mps);
@@ -236,6 +238,11 @@ impl Electric {
                 }
                 distance_m += step.speed_mps * step.dt_s;
                 soc = served.battery.soc_after;
+            }
+            if soc >= soc_at_start {
+                // A pass that does not deplete the pack (downhill, or regen
+                // exceeding use) can be repeated without end.
+                return f64::INFINITY;
             }
         }
         distance_m

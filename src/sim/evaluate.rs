@@ -20,7 +20,7 @@ use crate::units::wh_per_km;
 use crate::vehicle::{MassBreakdown, Vehicle};
 
 /// Cycle passes after which a range test gives up (a vehicle that gains charge).
-const MAX_RANGE_PASSES: usize = 2000;
+const MAX_RANGE_PASSES: usize = 1_000_000;
 
 /// Results of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]

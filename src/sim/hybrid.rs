@@ -14,7 +14,7 @@ use crate::powertrain::TraceMisses;
 use crate::units::wh_per_km;
 
 /// CD passes after which the run gives up (a pack that never depletes).
-const MAX_CD_PASSES: usize = 500;
+const MAX_CD_PASSES: usize = 1_000_000;
 /// Runs the SOC balancing may take.
 const MAX_CS_RUNS: usize = 10;
 /// Net chemical energy below this share of the cycle's fuel energy is
@@ -114,7 +114,9 @@ impl Parallel {
                 fuel_j: t.fuel_j,
                 chemical_j: t.chemical_j,
             });
-            if t.stopped || t.distance_m <= 0.0 {
+            // A pass that does not deplete the pack would repeat without end:
+            // the CD run ends there.
+            if t.stopped || t.distance_m <= 0.0 || t.soc_end >= run.soc_start {
                 break;
             }
             run.soc_start = t.soc_end;
@@ -155,7 +157,7 @@ impl Parallel {
             };
             self.run(forces, run, &mut self.cs_controller(factor, minimiser))
         };
-        balance(&run_at, x0, dx)
+        balance(&run_at, x0, dx, s0)
     }
 }
 
@@ -165,10 +167,17 @@ impl Parallel {
 /// energy is taken as it is. Otherwise the knob steps out from `x0` by `dx`
 /// until two runs bracket zero net chemical energy, regula falsi narrows the
 /// bracket until both ends are within [`BALANCE_TOLERANCE`], and the fuel is
-/// interpolated to zero between them (MODEL.md §14). Taking a run that is
+/// interpolated to zero between them (MODEL.md §14); when no pair brackets
+/// zero, the closest run's leftover chemical energy is charged to fuel at
+/// `fuel_per_chemical` (flagged [`Balance::Unbalanced`]). Taking a run that is
 /// merely within the tolerance would credit up to 1 % of the fuel energy in
 /// battery energy — several times the strategy's own sub-optimality.
-fn balance(run_at: &dyn Fn(f64) -> HybridTotals, x0: f64, dx: f64) -> CsRun {
+fn balance(
+    run_at: &dyn Fn(f64) -> HybridTotals,
+    x0: f64,
+    dx: f64,
+    fuel_per_chemical: f64,
+) -> CsRun {
     let first = run_at(x0);
     let exact = |t: &HybridTotals| t.chemical_j.abs() <= EXACT_BALANCE * t.fuel_j;
     let within = |t: &HybridTotals| t.chemical_j.abs() <= BALANCE_TOLERANCE * t.fuel_j;
@@ -192,7 +201,10 @@ fn balance(run_at: &dyn Fn(f64) -> HybridTotals, x0: f64, dx: f64) -> CsRun {
             } else {
                 b.1
             };
-            return result(&closest, Balance::Unbalanced, runs);
+            // Charge the battery energy left over to fuel at the base factor.
+            let mut out = result(&closest, Balance::Unbalanced, runs);
+            out.fuel_j += fuel_per_chemical * closest.chemical_j;
+            return out;
         }
         let direction = if b.1.chemical_j > 0.0 { 1.0 } else { -1.0 };
         let x = b.0 + direction * dx * f64::from(1 << (runs - 1).min(4));

@@ -27,10 +27,13 @@ pub struct PreparedCycle {
 }
 
 impl PreparedCycle {
-    /// Prepares `cycle` under `scheme`, resampled to `dt_s` when that is finer
-    /// than the cycle's own step.
-    pub fn new(cycle: &DriveCycle, weight: f64, scheme: Scheme, dt_s: f64) -> Result<Self> {
-        let cycle = cycle.resampled(dt_s)?;
+    /// Prepares `cycle` under `scheme`, resampled to `dt_s` when given (it
+    /// must not be coarser than the cycle's own step).
+    pub fn new(cycle: &DriveCycle, weight: f64, scheme: Scheme, dt_s: Option<f64>) -> Result<Self> {
+        let cycle = match dt_s {
+            Some(dt_s) => cycle.resampled(dt_s)?,
+            None => cycle.clone(),
+        };
         Ok(PreparedCycle {
             name: cycle.name().to_string(),
             weight,
@@ -39,7 +42,7 @@ impl PreparedCycle {
     }
 
     /// The four EcoCAR sub-cycles with their weights, in 4-cycle order.
-    pub fn four_cycle(scheme: Scheme, dt_s: f64) -> Result<Vec<Self>> {
+    pub fn four_cycle(scheme: Scheme, dt_s: Option<f64>) -> Result<Vec<Self>> {
         FOUR_CYCLE
             .iter()
             .map(|&(cycle, weight)| Self::new(&cycle.cycle(), weight, scheme, dt_s))
@@ -47,7 +50,7 @@ impl PreparedCycle {
     }
 
     /// A standard cycle by name, unweighted.
-    pub fn standard(cycle: StandardCycle, scheme: Scheme, dt_s: f64) -> Result<Self> {
+    pub fn standard(cycle: StandardCycle, scheme: Scheme, dt_s: Option<f64>) -> Result<Self> {
         Self::new(&cycle.cycle(), 0.0, scheme, dt_s)
     }
 }

@@ -36,7 +36,9 @@ pub struct PerformanceTest {
     pub dt_s: f64,
     /// Give up accelerating after this long, s.
     pub max_time_s: f64,
-    /// Speed of the gradeability and sustained-grade tests, m/s.
+    /// Speed of the gradeability test (60 mph), m/s.
+    pub gradeability_speed_mps: f64,
+    /// Speed of the sustained-grade test, m/s.
     pub grade_speed_mps: f64,
     /// Duration of the sustained-grade test, s.
     pub sustained_duration_s: f64,
@@ -47,6 +49,7 @@ impl Default for PerformanceTest {
         PerformanceTest {
             dt_s: 0.01,
             max_time_s: 120.0,
+            gradeability_speed_mps: 60.0 * MPS_PER_MPH,
             grade_speed_mps: 60.0 * MPS_PER_MPH,
             sustained_duration_s: 20.0 * 60.0,
         }
@@ -85,8 +88,10 @@ pub fn evaluate(
         70.0 * MPS_PER_MPH,
     ];
     let times = acceleration_times(traction, road, mass_kg, test, targets);
-    let v = test.grade_speed_mps;
-    let sustained_n = traction.sustained_tractive_force_n(v, r_w, test.sustained_duration_s);
+    let v = test.gradeability_speed_mps;
+    let sustained_v = test.grade_speed_mps;
+    let sustained_n =
+        traction.sustained_tractive_force_n(sustained_v, r_w, test.sustained_duration_s);
     Performance {
         accel_0_60_mph_s: times[0],
         accel_0_100_kph_s: times[1],
@@ -94,7 +99,8 @@ pub fn evaluate(
         top_speed_kph: top_speed_mps(traction, road, mass_kg) / MPS_PER_KPH,
         gradeability_60mph_pct: 100.0
             * road.gradeability(mass_kg, v, traction.max_tractive_force_n(v, r_w)),
-        sustained_grade_gvwr_pct: 100.0 * road.gradeability(road.gvwr_kg(), v, sustained_n),
+        sustained_grade_gvwr_pct: 100.0
+            * road.gradeability(road.gvwr_kg(), sustained_v, sustained_n),
     }
 }
 

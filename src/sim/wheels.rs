@@ -162,7 +162,7 @@ pub struct RequirementPowers {
 
 impl RequirementPowers {
     /// Evaluates the four requirement powers for a road load at test mass
-    /// `mass_kg`, with the vehicle's scheme and step `dt_s`.
+    /// `mass_kg`, with the vehicle's scheme and step `dt_s` (1 s by default).
     pub fn evaluate(
         road_load: &impl RoadLoad,
         mass_kg: f64,

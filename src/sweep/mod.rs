@@ -83,7 +83,7 @@ pub struct Sweep {
 #[derive(Debug, Clone)]
 struct SharedCycles {
     scheme: Scheme,
-    dt_s: f64,
+    dt_s: Option<f64>,
     cycles: Vec<PreparedCycle>,
 }
 

@@ -183,7 +183,7 @@ fn constant_speed_fuel_is_the_willans_formula_by_hand() {
     .unwrap();
     let car = hrv();
     let report = car
-        .evaluate_on(&[PreparedCycle::new(&cycle, 0.0, Scheme::Midpoint, 1.0).unwrap()])
+        .evaluate_on(&[PreparedCycle::new(&cycle, 0.0, Scheme::Midpoint, None).unwrap()])
         .unwrap();
     let fuel_wh_per_km = report.cycles[0].1.fuel.as_ref().unwrap().fuel_wh_per_km;
     let m = car.test_mass_kg();
@@ -401,4 +401,60 @@ fn a_trace_has_one_row_per_step_with_units_in_the_header() {
     );
     assert!(header.contains("engine_speed_rpm") && header.contains("fuel_rate_g_per_s"));
     assert_eq!(lines.count(), 235);
+}
+
+#[test]
+fn gradeability_stays_at_60_mph_whatever_the_sustained_grade_speed() {
+    let slow = with_table("[requirements]\nsustained_grade_speed_mph = 30.0\n");
+    let p = slow.performance();
+    assert_rel(
+        "gradeability at 60 mph",
+        p.gradeability_60mph_pct,
+        19.1504,
+        0.005,
+    );
+    assert!(p.sustained_grade_gvwr_pct > 19.1504, "{p:?}");
+}
+
+#[test]
+fn a_high_drivability_floor_yields_to_the_demand_instead_of_missing_the_trace() {
+    let car = with_table("[simulation]\nmin_rpm_in_gear_rpm = 4000.0\n");
+    let report = car.evaluate().unwrap();
+    let udds = &report.cycles[0].1;
+    assert_eq!(udds.trace_miss_steps, 0, "{udds:?}");
+    let baseline = hrv().evaluate().unwrap().cycles[0].1.energy_wh_per_km;
+    assert!(
+        udds.energy_wh_per_km > baseline && udds.energy_wh_per_km < 2.0 * baseline,
+        "{udds:?}"
+    );
+}
+
+#[test]
+fn backward_scheme_charges_an_uphill_deceleration_as_propulsion() {
+    let n = 60;
+    let speed: Vec<f64> = (0..=n)
+        .map(|i| {
+            if i < 20 {
+                i as f64
+            } else {
+                20.0 - 0.1 * (i - 20) as f64
+            }
+        })
+        .collect();
+    let cycle = DriveCycle::new(
+        "uphill",
+        (0..=n).map(f64::from).collect(),
+        speed,
+        Some(vec![0.06; n as usize + 1]),
+    )
+    .unwrap();
+    let fuel = |scheme: &str| {
+        let car = with_table(&format!("[simulation]\nscheme = \"{scheme}\"\n"));
+        let prepared = PreparedCycle::new(&cycle, 0.0, car.simulation.scheme, None).unwrap();
+        car.evaluate_on(&[prepared]).unwrap().cycles[0]
+            .1
+            .energy_wh_per_km
+    };
+    let (midpoint, backward) = (fuel("midpoint"), fuel("backward"));
+    assert_rel("backward vs midpoint uphill", backward, midpoint, 0.10);
 }

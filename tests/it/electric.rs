@@ -159,7 +159,7 @@ fn variant(text: &str) -> Vehicle {
 }
 
 fn trace_of(car: &Vehicle, cycle: &DriveCycle) -> Vec<TraceRow> {
-    let prepared = PreparedCycle::new(cycle, 0.0, Scheme::Midpoint, 1.0).unwrap();
+    let prepared = PreparedCycle::new(cycle, 0.0, Scheme::Midpoint, None).unwrap();
     let mut rows = Vec::new();
     car.trace(&prepared, |r| rows.push(r));
     rows

@@ -51,12 +51,42 @@ fn cycle_file_errors_name_file_line_and_problem() {
             "time_s,grade\n0,0\n1,0\n",
             "bad.csv: line 1: header has no speed_mps, speed_kph or speed_mph column",
         ),
+        (
+            "time_s,speed_mps\n0,0\n1,0\n",
+            "bad.csv: cycle `bad`: the vehicle never moves",
+        ),
+        (
+            "time_s,speed_kph\n0,0\n1,9000\n",
+            "bad.csv: cycle `bad`: speed at sample 1 is 2500 m/s",
+        ),
     ];
     for (text, expected) in cases {
         let err = cycle_error(text);
         assert!(
             err.starts_with(&format!("pevsize: {expected}")),
             "{err:?} should start with {expected:?}"
+        );
+    }
+}
+
+#[test]
+fn a_10_hz_cycle_runs_with_the_shipped_vehicles() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "tenhz.csv",
+        "time_s,speed_mps\n0,0\n0.1,0.5\n0.2,1.0\n0.3,1.2\n0.4,1.0\n0.5,0\n",
+    );
+    for file in ["hrv.toml", "bev.toml", "phev.toml"] {
+        let car = crate::common::vehicle(file);
+        let out = crate::common::pevsize(
+            dir.path(),
+            &["simulate", car.to_str().unwrap(), "--cycle", "tenhz.csv"],
+        );
+        assert!(
+            out.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&out.stderr)
         );
     }
 }

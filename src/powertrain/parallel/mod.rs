@@ -17,7 +17,6 @@ use crate::components::battery::{Battery, BatteryStep, CellPack, PackElectrical}
 use crate::components::engine::{Engine, SpeedPoint, WillansEngine};
 use crate::components::motor::{Motor, MotorSpeedLine, WillansMotor};
 use crate::components::transmission::{Gearbox, Transmission};
-
 use crate::powertrain::control::{
     ChargeDepleting, ControlSettings, Controller, Ecms, Minimiser, Strategy, Thermostat,
 };
@@ -152,8 +151,6 @@ pub struct HybridStep {
     pub friction_w: f64,
     /// Wheel power demanded but not delivered, W.
     pub deficit_w: f64,
-    /// Clutch slip loss (full-load launch only), W.
-    pub slip_w: f64,
     /// The controller's equivalence factor (0 when not applicable).
     pub equivalence_factor: f64,
 }

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use serde::Deserialize;
 
 use crate::error::{require_in_range, require_non_negative, require_positive, Result};
-use crate::kinematics::{Kinematics, Step};
+use crate::kinematics::{Kinematics, Step, StepKind};
 
 /// Force of a step as an affine function of the vehicle mass:
 /// F = mass_kg·per_kg_n + fixed_n.
@@ -193,6 +193,25 @@ impl CycleForces {
     /// The shared kinematics.
     pub fn kinematics(&self) -> &Arc<Kinematics> {
         &self.kinematics
+    }
+
+    /// Every step with its kind and wheel force at test mass `mass_kg`, N:
+    /// the start of every powertrain's cycle loop.
+    #[inline]
+    pub fn steps_at(&self, mass_kg: f64) -> impl Iterator<Item = (&Step, StepKind, f64)> + '_ {
+        let scheme = self.kinematics.scheme();
+        self.kinematics
+            .steps()
+            .iter()
+            .zip(self.terms.iter())
+            .map(move |(step, terms)| {
+                let force_n = terms.force_n(mass_kg);
+                (
+                    step,
+                    scheme.classify(step, force_n * step.speed_mps),
+                    force_n,
+                )
+            })
     }
 
     /// The per-step force terms, aligned with `kinematics().steps()`.

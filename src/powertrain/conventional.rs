@@ -356,12 +356,8 @@ impl Conventional {
         r_w: f64,
         mut observe: impl FnMut(&Step, StepKind, f64, &EngineStep),
     ) -> ConventionalTotals {
-        let kin = forces.kinematics();
-        let scheme = kin.scheme();
         let mut totals = ConventionalTotals::default();
-        for (step, terms) in kin.steps().iter().zip(forces.terms()) {
-            let force_n = terms.force_n(mass_kg);
-            let kind = scheme.classify(step, force_n * step.speed_mps);
+        for (step, kind, force_n) in forces.steps_at(mass_kg) {
             let served = self.serve(kind, step, force_n, r_w);
             totals.add(kind, step, &served, force_n, self.gearbox.efficiency());
             observe(step, kind, force_n, &served);

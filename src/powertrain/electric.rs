@@ -42,6 +42,18 @@ pub struct SocWindow {
     pub max: f64,
 }
 
+impl SocWindow {
+    /// Terminal power `battery` can hold for `duration_s` within this window:
+    /// its discharge limit at the bottom, or its usable energy over the
+    /// duration, whichever is smaller, W.
+    pub fn sustained_power_w(&self, battery: &CellPack, duration_s: f64) -> f64 {
+        let usable_j = battery.nominal_energy_j() * (self.max - self.min);
+        battery
+            .max_discharge_power_w(self.min)
+            .min(usable_j / duration_s)
+    }
+}
+
 /// Motor, single reduction, battery pack.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Electric {
@@ -205,14 +217,11 @@ impl Electric {
         soc_start: f64,
         mut observe: impl FnMut(&Step, StepKind, f64, &ElectricStep),
     ) -> ElectricTotals {
-        let kin = forces.kinematics();
         let mut totals = ElectricTotals {
             soc_end: soc_start,
             ..ElectricTotals::default()
         };
-        for (step, terms) in kin.steps().iter().zip(forces.terms()) {
-            let force_n = terms.force_n(mass_kg);
-            let kind = kin.scheme().classify(step, force_n * step.speed_mps);
+        for (step, kind, force_n) in forces.steps_at(mass_kg) {
             let served = self.serve(kind, step, force_n, totals.soc_end, r_w);
             totals.add(step, &served);
             observe(step, kind, force_n, &served);
@@ -225,13 +234,10 @@ impl Electric {
     /// (interpolated within the last step), m; infinite when a pass does not
     /// lower the SOC. Gives up after `max_passes`.
     pub fn range_m(&self, forces: &CycleForces, mass_kg: f64, r_w: f64, max_passes: usize) -> f64 {
-        let kin = forces.kinematics();
         let (mut soc, mut distance_m) = (self.window.max, 0.0);
         for _ in 0..max_passes {
             let soc_at_start = soc;
-            for (step, terms) in kin.steps().iter().zip(forces.terms()) {
-                let force_n = terms.force_n(mass_kg);
-                let kind = kin.scheme().classify(step, force_n * step.speed_mps);
+            for (step, kind, force_n) in forces.steps_at(mass_kg) {
                 let served = self.serve(kind, step, force_n, soc, r_w);
                 if served.battery_limited && served.battery.terminal_power_w >= 0.0 {
                     return distance_m + served.battery_share * step.speed_mps * step.dt_s;
@@ -308,9 +314,8 @@ impl Traction for Electric {
 
     /// Full load within what the usable window can supply over `duration_s`.
     fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
-        let usable_j = self.battery.nominal_energy_j() * (self.window.max - self.window.min);
-        let peak_w = self.battery.max_discharge_power_w(self.window.min);
-        let available_w = peak_w.min(usable_j / duration_s) - self.electrical.accessory_w;
+        let available_w =
+            self.window.sustained_power_w(&self.battery, duration_s) - self.electrical.accessory_w;
         self.force_within_power(speed_mps, r_w, available_w)
     }
 

@@ -96,13 +96,10 @@ pub struct WheelSums {
 impl WheelSums {
     /// Sums one cycle's wheel energy at test mass `mass_kg`.
     pub fn of_cycle(forces: &CycleForces, mass_kg: f64) -> Self {
-        let kin = forces.kinematics();
-        let scheme = kin.scheme();
         let mut sums = WheelSums::default();
-        for (step, terms) in kin.steps().iter().zip(forces.terms()) {
-            let force_n = terms.force_n(mass_kg);
+        for (step, kind, force_n) in forces.steps_at(mass_kg) {
             let power_w = force_n * step.speed_mps;
-            match scheme.classify(step, power_w) {
+            match kind {
                 StepKind::Propulsion => {
                     sums.propulsion_j += power_w * step.dt_s;
                     sums.peak_power_w = sums.peak_power_w.max(power_w);

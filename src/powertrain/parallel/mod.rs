@@ -384,11 +384,7 @@ impl Traction for Parallel {
 
     /// The engine's full load plus what the usable window supplies over `duration_s`.
     fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
-        let usable_j = self.battery.nominal_energy_j() * (self.window.max - self.window.min);
-        let battery_w = self
-            .battery
-            .max_discharge_power_w(self.window.min)
-            .min(usable_j / duration_s);
+        let battery_w = self.window.sustained_power_w(&self.battery, duration_s);
         self.full_load_force_n(speed_mps, r_w, battery_w - self.electrical.accessory_w)
     }
 

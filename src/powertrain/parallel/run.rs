@@ -43,15 +43,12 @@ impl Parallel {
         controller: &mut impl Controller,
         mut observe: impl FnMut(&Step, StepKind, f64, &HybridStep),
     ) -> HybridTotals {
-        let kin = forces.kinematics();
         let mut totals = HybridTotals {
             soc_end: run.soc_start,
             ..HybridTotals::default()
         };
         let mut engine_was_on = run.engine_on;
-        for (step, terms) in kin.steps().iter().zip(forces.terms()) {
-            let force_n = terms.force_n(run.mass_kg);
-            let kind = kin.scheme().classify(step, force_n * step.speed_mps);
+        for (step, kind, force_n) in forces.steps_at(run.mass_kg) {
             let demand = Demand {
                 force_n,
                 speed_mps: step.speed_mps,

@@ -196,6 +196,24 @@ impl Conventional {
         })
     }
 
+    /// The engine at full load in `gear` at road speed `speed_mps` (first
+    /// gear slipping at ω_launch below it), or `None` outside idle..redline.
+    #[inline]
+    fn full_load(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<FullLoad> {
+        let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+        let speed = if gear == 0 {
+            lock.max(self.launch_speed_radps)
+        } else {
+            lock
+        };
+        let point = self.engine.speed_point(speed);
+        (point.max_torque_nm > 0.0).then(|| FullLoad {
+            lock,
+            point,
+            clutch_nm: point.max_torque_nm - self.accessory_w / speed,
+        })
+    }
+
     /// Full load in the gear with the most full-load wheel power (trace miss).
     fn full_load_fallback(&self, demand_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
         let mut best = EngineStep {
@@ -205,17 +223,15 @@ impl Conventional {
         };
         let mut best_wheel_w = 0.0;
         for gear in 0..self.gearbox.gear_count() {
-            let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
-            let speed = if gear == 0 {
-                lock.max(self.launch_speed_radps)
-            } else {
-                lock
-            };
-            let point = self.engine.speed_point(speed);
-            if point.max_torque_nm <= 0.0 {
+            let Some(FullLoad {
+                lock,
+                point,
+                clutch_nm,
+            }) = self.full_load(gear, speed_mps, r_w)
+            else {
                 continue;
-            }
-            let clutch_nm = point.max_torque_nm - self.accessory_w / speed;
+            };
+            let speed = point.speed_radps;
             let wheel_w = clutch_nm * lock * self.gearbox.efficiency();
             if wheel_w > best_wheel_w {
                 best_wheel_w = wheel_w;
@@ -366,6 +382,16 @@ impl Conventional {
     }
 }
 
+/// The engine at full load in one gear.
+struct FullLoad {
+    /// Lock-up (gearbox input) speed, rad/s.
+    lock: f64,
+    /// The engine's speed point (its speed may exceed `lock` while slipping).
+    point: SpeedPoint,
+    /// Torque through the clutch after the accessory load, N·m.
+    clutch_nm: f64,
+}
+
 /// Sums of a conventional car over one cycle (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ConventionalTotals {
@@ -450,18 +476,8 @@ impl Traction for Conventional {
     /// while its lock-up speed is below it.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         let force_in = |gear: usize| {
-            let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
-            let speed = if gear == 0 {
-                lock.max(self.launch_speed_radps)
-            } else {
-                lock
-            };
-            let max_torque_nm = self.engine.max_torque_nm(speed);
-            if max_torque_nm <= 0.0 {
-                return 0.0;
-            }
-            self.gearbox
-                .wheel_force_n(gear, max_torque_nm - self.accessory_w / speed, r_w)
+            self.full_load(gear, speed_mps, r_w)
+                .map_or(0.0, |f| self.gearbox.wheel_force_n(gear, f.clutch_nm, r_w))
         };
         match self.control.shift {
             Shift::Economy => (0..self.gearbox.gear_count())

@@ -23,6 +23,13 @@ pub fn vehicle(name: &str) -> PathBuf {
     root().join("vehicles").join(name)
 }
 
+/// A shipped vehicle file with the TOML `overrides` merged over it.
+pub fn variant(base: &str, overrides: &str) -> pevsize::Vehicle {
+    let mut table = pevsize::config::load_table(&vehicle(base)).unwrap();
+    pevsize::config::merge_into(&mut table, pevsize::config::parse_table(overrides).unwrap());
+    pevsize::Vehicle::from_table("variant", table).unwrap()
+}
+
 /// Runs the built `pevsize` binary with `args` in `dir`.
 pub fn pevsize(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_pevsize"))

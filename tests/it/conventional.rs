@@ -151,9 +151,7 @@ fn hrv() -> Vehicle {
 }
 
 fn with_table(text: &str) -> Vehicle {
-    let mut table = pevsize::config::load_table(&vehicle("hrv.toml")).unwrap();
-    pevsize::config::merge_into(&mut table, pevsize::config::parse_table(text).unwrap());
-    Vehicle::from_table("variant", table).unwrap()
+    crate::common::variant("hrv.toml", text)
 }
 
 /// Fuel power of the §5 formula by hand for the R18A at (ω, T), W, and its

@@ -153,9 +153,7 @@ fn the_motor_map_peak_efficiency_matches_model_md_12() {
 }
 
 fn variant(text: &str) -> Vehicle {
-    let mut table = pevsize::config::load_table(&vehicle("bev_6to1.toml")).unwrap();
-    pevsize::config::merge_into(&mut table, pevsize::config::parse_table(text).unwrap());
-    Vehicle::from_table("variant", table).unwrap()
+    crate::common::variant("bev_6to1.toml", text)
 }
 
 fn trace_of(car: &Vehicle, cycle: &DriveCycle) -> Vec<TraceRow> {

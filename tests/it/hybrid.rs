@@ -7,7 +7,7 @@ use pevsize::powertrain::Powertrain;
 use pevsize::sim::hybrid::Balance;
 use pevsize::Vehicle;
 
-use crate::common::{assert_rel, pevsize_json, vehicle};
+use crate::common::{assert_rel, pevsize_json, variant, vehicle};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
@@ -17,12 +17,6 @@ const OPTIMUM_HEV: [f64; 4] = [425.003, 444.517, 573.260, 559.116];
 
 fn load(name: &str) -> Vehicle {
     Vehicle::from_file(&vehicle(name)).unwrap()
-}
-
-fn variant(base: &str, text: &str) -> Vehicle {
-    let mut table = pevsize::config::load_table(&vehicle(base)).unwrap();
-    pevsize::config::merge_into(&mut table, pevsize::config::parse_table(text).unwrap());
-    Vehicle::from_table("variant", table).unwrap()
 }
 
 fn parallel(car: &Vehicle) -> &Parallel {

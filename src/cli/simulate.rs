@@ -48,9 +48,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
         None => None,
     };
     let report = match &single {
-        Some(cycle) => vehicle.evaluate_on(std::slice::from_ref(cycle))?,
-        None => vehicle.evaluate()?,
-    };
+        Some(cycle) => vehicle.evaluate_on(std::slice::from_ref(cycle)),
+        None => vehicle.evaluate(),
+    }
+    .with_context(|| args.vehicle.display().to_string())?;
     if let Some(path) = &args.trace {
         let cycle = match single {
             Some(cycle) => cycle,

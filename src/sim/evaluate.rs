@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::components::transmission::Transmission;
 use crate::components::CycleForces;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::kinematics::Scheme;
 use crate::metrics::{
     mpg_from_l_per_100km, weighted_range, weighted_sum, RequirementCheck, RequirementValues,
@@ -186,6 +186,12 @@ impl Vehicle {
     /// Evaluates performance and `cycles` (weighted and checked against the
     /// requirements when every cycle carries a 4-cycle weight).
     pub fn evaluate_on(&self, cycles: &[PreparedCycle]) -> Result<VehicleReport> {
+        if self.powertrain == Powertrain::Glider {
+            return Err(Error::invalid(
+                "engine",
+                "the vehicle has no [engine] or [motor] to simulate (`pevsize wheels` analyses a glider)",
+            ));
+        }
         let performance = self.performance();
         let reports: Vec<(String, CycleReport)> = cycles
             .iter()

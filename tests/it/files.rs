@@ -207,3 +207,16 @@ fn extends_merges_key_by_key_and_rejects_cycles() {
         "{err}"
     );
 }
+
+#[test]
+fn simulating_a_glider_without_powertrain_is_a_clear_error() {
+    let glider = crate::common::vehicle("glider.toml");
+    let err = pevsize_error(
+        &std::env::temp_dir(),
+        &["simulate", glider.to_str().unwrap()],
+    );
+    assert!(
+        err.contains("glider.toml: engine: the vehicle has no [engine] or [motor]"),
+        "{err}"
+    );
+}

@@ -139,10 +139,7 @@ impl Conventional {
         floor: bool,
     ) -> Option<(SpeedPoint, f64, f64)> {
         let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
-        let clutch_nm = self.gearbox.input_torque_nm(gear, force_n, r_w);
-        let point = if gear == 0 {
-            self.launch_point(clutch_nm, accessory_w, lock)?
-        } else {
+        if gear > 0 {
             let min = if floor {
                 self.floor_radps(gear)
             } else {
@@ -151,6 +148,11 @@ impl Conventional {
             if lock < min || lock > self.engine.max_speed_radps() {
                 return None;
             }
+        }
+        let clutch_nm = self.gearbox.input_torque_nm(gear, force_n, r_w);
+        let point = if gear == 0 {
+            self.launch_point(clutch_nm, accessory_w, lock)?
+        } else {
             self.engine.speed_point(lock)
         };
         Some((point, clutch_nm, lock))

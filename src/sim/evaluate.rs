@@ -15,6 +15,7 @@ use crate::powertrain::parallel::Parallel;
 use crate::powertrain::{Conventional, Electric, Powertrain, TraceMisses};
 use crate::sim::hybrid::{HybridCycleReport, UfInputs};
 use crate::sim::performance::{self, Performance};
+use crate::sim::wheels::WheelSums;
 use crate::sim::PreparedCycle;
 use crate::units::wh_per_km;
 use crate::vehicle::{MassBreakdown, Vehicle};
@@ -48,6 +49,9 @@ pub struct CycleReport {
     pub trace_miss_energy_wh: f64,
     /// Largest power deficit at the wheels, kW.
     pub trace_miss_max_deficit_kw: f64,
+    /// Wheel energy not delivered, % of the cycle's propulsion energy at
+    /// the wheels.
+    pub trace_miss_energy_pct: f64,
     /// Whether no step needed a machine beyond its speed limit.
     pub drivable: bool,
 }
@@ -230,10 +234,19 @@ impl Vehicle {
 
     fn cycle_report(&self, cycle: &PreparedCycle) -> CycleReport {
         let forces = CycleForces::new(cycle.kinematics.clone(), &self.glider);
+        let mut report = self.powertrain_cycle(&forces);
+        let demand_j = WheelSums::of_cycle(&forces, self.test_mass_kg()).propulsion_j;
+        if demand_j > 0.0 {
+            report.trace_miss_energy_pct = 100.0 * report.trace_miss_energy_wh * 3600.0 / demand_j;
+        }
+        report
+    }
+
+    fn powertrain_cycle(&self, forces: &CycleForces) -> CycleReport {
         match &self.powertrain {
-            Powertrain::Conventional(c) => self.conventional_cycle(c, &forces),
-            Powertrain::Electric(e) => self.electric_cycle(e, &forces),
-            Powertrain::Parallel(p) => self.hybrid_cycle(p, &forces),
+            Powertrain::Conventional(c) => self.conventional_cycle(c, forces),
+            Powertrain::Electric(e) => self.electric_cycle(e, forces),
+            Powertrain::Parallel(p) => self.hybrid_cycle(p, forces),
             Powertrain::Glider => CycleReport::empty(forces.kinematics().distance_m()),
         }
     }
@@ -350,6 +363,7 @@ impl CycleReport {
             trace_miss_steps: 0,
             trace_miss_energy_wh: 0.0,
             trace_miss_max_deficit_kw: 0.0,
+            trace_miss_energy_pct: 0.0,
             drivable: true,
         }
     }

@@ -58,7 +58,18 @@ struct SweepSpec {
     axes: Vec<grid::AxisSpec>,
     objectives: Vec<String>,
     constraints: Option<Vec<String>>,
+    /// A design missing more of a cycle's wheel energy than this, %, cannot
+    /// follow the cycle (a counted failure).
+    #[serde(default = "default_max_trace_miss_pct")]
+    max_trace_miss_pct: f64,
 }
+
+fn default_max_trace_miss_pct() -> f64 {
+    DEFAULT_MAX_TRACE_MISS_PCT
+}
+
+/// Default share of a cycle's wheel energy a feasible design may miss, %.
+pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
 
 /// A sweep ready to run: the base vehicle table, the grid, the metrics and
 /// objectives, and the 4-cycle prepared once for every design.
@@ -75,6 +86,8 @@ pub struct Sweep {
     objectives: Vec<usize>,
     /// Requirement names a feasible design must pass.
     pub constraints: Vec<String>,
+    /// Largest share of a cycle's wheel energy a design may miss, %.
+    pub max_trace_miss_pct: f64,
     cycles: SharedCycles,
     grid_hash: String,
 }
@@ -118,6 +131,7 @@ impl Sweep {
             .constraints
             .unwrap_or_else(|| REQUIREMENT_NAMES.map(String::from).to_vec());
         metrics::check_constraints(&constraints)?;
+        crate::error::require_non_negative("sweep.max_trace_miss_pct", spec.max_trace_miss_pct)?;
         let cycles = SharedCycles::of(&base_vehicle)?;
         let mut sweep = Sweep {
             name: base_vehicle.name.clone(),
@@ -127,6 +141,7 @@ impl Sweep {
             metrics,
             objectives,
             constraints,
+            max_trace_miss_pct: spec.max_trace_miss_pct,
             cycles,
             grid_hash: String::new(),
         };
@@ -192,10 +207,11 @@ impl Sweep {
         let base_text = toml::to_string(&self.base)
             .map_err(|e| Error::invalid("sweep", format!("cannot hash the vehicle: {e}")))?;
         let text = format!(
-            "pevsize sweep grid v1\n{base_text}\n[grid]\n{}objectives = {:?}\nconstraints = {:?}\n",
+            "pevsize sweep grid v1\n{base_text}\n[grid]\n{}objectives = {:?}\nconstraints = {:?}\nmax_trace_miss_pct = {}\n",
             self.grid.canonical(),
             self.objective_names(),
-            self.constraints
+            self.constraints,
+            self.max_trace_miss_pct
         );
         let digest = Sha256::digest(text.as_bytes());
         Ok(digest.iter().map(|b| format!("{b:02x}")).collect())

@@ -115,10 +115,25 @@ impl Sweep {
             .filter(|(_, c)| !c.drivable)
             .map(|(name, _)| name.as_str())
             .collect();
-        let failure = (!undrivable.is_empty()).then(|| {
-            let reason = format!("not drivable: {}", undrivable.join(", "));
-            (reason.clone(), format!("design {design_id}: {reason}"))
-        });
+        let missed: Vec<&str> = report
+            .cycles
+            .iter()
+            .filter(|(_, c)| c.trace_miss_energy_pct > self.max_trace_miss_pct)
+            .map(|(name, _)| name.as_str())
+            .collect();
+        let reason = if !undrivable.is_empty() {
+            Some(format!("not drivable: {}", undrivable.join(", ")))
+        } else if !missed.is_empty() {
+            let limit = self.max_trace_miss_pct;
+            Some(format!(
+                "misses over {limit} % of the wheel energy: {}",
+                missed.join(", ")
+            ))
+        } else {
+            None
+        };
+        let failure =
+            reason.map(|reason| (reason.clone(), format!("design {design_id}: {reason}")));
         let row = self.row(
             design_id,
             Some(&report),

@@ -333,3 +333,31 @@ fn a_phev_sweep_over_engine_motor_and_pack_runs() {
         "{front}"
     );
 }
+
+#[test]
+fn a_design_that_misses_much_of_the_trace_is_a_counted_failure_not_a_front_member() {
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = r#"objectives = ["energy_wh_per_km"]
+constraints = []
+axes = [
+  { path = "battery.series", values = [15, 105] },
+  { path = "battery.parallel", values = [1] },
+  { path = "battery.modules", values = [1] },
+]"#;
+    let file = sweep_file(tmp.path(), "packs.toml", "bev_6to1.toml", grid);
+    run_ok(tmp.path(), &["sweep", file.to_str().unwrap(), "-o", "out"]);
+    let s = summary(&tmp.path().join("out"));
+    let reasons: Vec<&String> = s["failures"].as_object().unwrap().keys().collect();
+    assert!(
+        reasons
+            .iter()
+            .any(|r| r.starts_with("misses over 5 % of the wheel energy")),
+        "{reasons:?}"
+    );
+    let front = read(tmp.path().join("out").join("front.csv"));
+    assert_eq!(front.lines().count(), 2, "only the 105s pack: {front}");
+    assert!(
+        front.lines().nth(1).unwrap().starts_with("1,105,"),
+        "{front}"
+    );
+}

@@ -96,8 +96,8 @@ struct VehicleSpec {
     #[serde(default)]
     extra_mass_kg: f64,
     /// Read by the sweep, not by the vehicle.
-    #[allow(dead_code)]
-    sweep: Option<toml::Value>,
+    #[serde(rename = "sweep")]
+    _sweep: Option<toml::Value>,
 }
 
 /// `[electrical]`: the electrical side of an electrified vehicle.

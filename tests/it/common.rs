@@ -13,6 +13,19 @@ pub fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
     );
 }
 
+/// Asserts each named `performance` figure of a `simulate` JSON report.
+#[track_caller]
+pub fn assert_performance(report: &serde_json::Value, expected: &[(&str, f64)], rel: f64) {
+    for (name, value) in expected {
+        assert_rel(
+            name,
+            report["performance"][name].as_f64().unwrap(),
+            *value,
+            rel,
+        );
+    }
+}
+
 /// The repository root (where `vehicles/` and `cycles/` live).
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -7,7 +7,7 @@ use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
 
-use crate::common::{assert_rel, pevsize_error, pevsize_json, vehicle};
+use crate::common::{assert_performance, assert_rel, pevsize_error, pevsize_json, vehicle};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
@@ -74,14 +74,7 @@ fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) 
             "{cycle} trace misses"
         );
     }
-    for (name, expected) in WOT {
-        assert_rel(
-            name,
-            report["performance"][name].as_f64().unwrap(),
-            expected,
-            TOL,
-        );
-    }
+    assert_performance(report, &WOT, TOL);
 }
 
 #[test]

@@ -8,7 +8,7 @@ use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use proptest::prelude::*;
 
-use crate::common::{assert_rel, pevsize_error, pevsize_json, vehicle};
+use crate::common::{assert_performance, assert_rel, pevsize_error, pevsize_json, vehicle};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
@@ -62,14 +62,7 @@ fn check_bev_6to1(report: &serde_json::Value) {
         ("top_speed_kph", 153.058),
         ("gradeability_60mph_pct", 10.7584),
     ];
-    for (name, expected) in perf {
-        assert_rel(
-            name,
-            report["performance"][name].as_f64().unwrap(),
-            expected,
-            TOL,
-        );
-    }
+    assert_performance(report, &perf, TOL);
 }
 
 #[test]

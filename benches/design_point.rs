@@ -8,8 +8,8 @@ use std::path::Path;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use pevsize::components::CycleForces;
 use pevsize::powertrain::control::Minimiser;
-use pevsize::powertrain::parallel::CycleRun;
-use pevsize::powertrain::Powertrain;
+use pevsize::powertrain::{AnyPowertrain, Control, Pass, Powertrain, Stop};
+use pevsize::procedure::PreparedCycle;
 use pevsize::sim::wheels::WheelSums;
 use pevsize::Vehicle;
 
@@ -22,10 +22,24 @@ fn load(name: &str) -> Vehicle {
     .unwrap()
 }
 
+fn cycles(vehicle: &Vehicle) -> Vec<PreparedCycle> {
+    let sim = &vehicle.simulation;
+    vehicle.procedure.prepare(sim.scheme, sim.dt_s).unwrap()
+}
+
+fn pass(vehicle: &Vehicle, soc_start: f64, control: Control) -> Pass {
+    Pass {
+        mass_kg: vehicle.test_mass_kg(),
+        wheel_radius_m: vehicle.glider.wheel_radius_m,
+        soc_start,
+        engine_on: false,
+        stop: Stop::Never,
+        control,
+    }
+}
+
 fn prepared(vehicle: &Vehicle) -> Vec<CycleForces> {
-    vehicle
-        .four_cycle()
-        .unwrap()
+    cycles(vehicle)
         .into_iter()
         .map(|c| CycleForces::new(c.kinematics, &vehicle.glider))
         .collect()
@@ -36,10 +50,10 @@ fn design_point(c: &mut Criterion) {
     let forces = prepared(&hrv);
     let steps: usize = forces.iter().map(|f| f.terms().len()).sum();
     let mass = hrv.test_mass_kg();
-    let r_w = hrv.glider.wheel_radius_m;
-    let Powertrain::Conventional(conventional) = &hrv.powertrain else {
+    let Some(AnyPowertrain::Conventional(conventional)) = &hrv.powertrain else {
         unreachable!()
     };
+    let hrv_pass = pass(&hrv, 0.0, Control::Default);
 
     let mut per_step = c.benchmark_group("per_step");
     per_step.throughput(Throughput::Elements(steps as u64));
@@ -57,7 +71,7 @@ fn design_point(c: &mut Criterion) {
                 .iter()
                 .map(|f| {
                     conventional
-                        .run_cycle(f, black_box(mass), r_w, |_, _, _, _| {})
+                        .run_pass(f, black_box(&hrv_pass), |_| {})
                         .fuel_j
                 })
                 .sum::<f64>()
@@ -65,17 +79,17 @@ fn design_point(c: &mut Criterion) {
     });
     let bev = load("bev_6to1.toml");
     let bev_forces = prepared(&bev);
-    let Powertrain::Electric(electric) = &bev.powertrain else {
+    let Some(AnyPowertrain::Electric(electric)) = &bev.powertrain else {
         unreachable!()
     };
-    let (bev_mass, soc) = (bev.test_mass_kg(), electric.window.max);
+    let bev_pass = pass(&bev, electric.window.max, Control::Default);
     per_step.bench_function("electric_bev", |b| {
         b.iter(|| {
             bev_forces
                 .iter()
                 .map(|f| {
                     electric
-                        .run_cycle(f, black_box(bev_mass), r_w, soc, |_, _, _, _| {})
+                        .run_pass(f, black_box(&bev_pass), |_| {})
                         .chemical_j
                 })
                 .sum::<f64>()
@@ -83,44 +97,40 @@ fn design_point(c: &mut Criterion) {
     });
     let phev = load("phev.toml");
     let phev_forces = prepared(&phev);
-    let Powertrain::Parallel(hybrid) = &phev.powertrain else {
+    let Some(AnyPowertrain::Parallel(hybrid)) = &phev.powertrain else {
         unreachable!()
     };
-    let run = CycleRun {
-        mass_kg: phev.test_mass_kg(),
-        wheel_radius_m: r_w,
-        soc_start: hybrid.hybrid.cs_soc_target,
-        stop_soc: None,
-        engine_on: false,
+    let control = Control::ChargeSustaining {
+        factor: 2.5,
+        minimiser: Minimiser::FewCandidates,
     };
+    let phev_pass = pass(&phev, hybrid.hybrid.cs_soc_target, control);
     per_step.bench_function("hybrid_phev_ecms_cs", |b| {
         b.iter(|| {
             phev_forces
                 .iter()
-                .map(|f| {
-                    let mut ecms = hybrid.cs_controller(2.5, Minimiser::FewCandidates);
-                    hybrid
-                        .run_cycle(f, black_box(&run), &mut ecms, |_, _, _, _| {})
-                        .fuel_j
-                })
+                .map(|f| hybrid.run_pass(f, black_box(&phev_pass), |_| {}).fuel_j)
                 .sum::<f64>()
         })
     });
     per_step.finish();
 
-    let cycles = hrv.four_cycle().unwrap();
+    let cycles = cycles(&hrv);
     let mut whole = c.benchmark_group("design_point");
     whole.bench_function("conventional_hrv_performance", |b| {
-        b.iter(|| black_box(&hrv).performance())
+        b.iter(|| {
+            let car = black_box(&hrv);
+            pevsize::sim::evaluate::performance(car, car.powertrain.as_ref().unwrap())
+        })
     });
     whole.bench_function("conventional_hrv_evaluate", |b| {
-        b.iter(|| black_box(&hrv).evaluate_on(&cycles).unwrap())
+        b.iter(|| pevsize::evaluate_on(black_box(&hrv), &cycles).unwrap())
     });
     whole.bench_function("electric_bev_evaluate", |b| {
-        b.iter(|| black_box(&bev).evaluate_on(&cycles).unwrap())
+        b.iter(|| pevsize::evaluate_on(black_box(&bev), &cycles).unwrap())
     });
     whole.bench_function("hybrid_phev_evaluate", |b| {
-        b.iter(|| black_box(&phev).evaluate_on(&cycles).unwrap())
+        b.iter(|| pevsize::evaluate_on(black_box(&phev), &cycles).unwrap())
     });
     whole.finish();
 }

@@ -12,7 +12,8 @@ use pevsize::{Scheme, Vehicle};
 fn wheels(c: &mut Criterion) {
     let vehicle = Vehicle::ecocar_glider();
     let forces: Vec<CycleForces> = vehicle
-        .four_cycle()
+        .procedure
+        .prepare(vehicle.simulation.scheme, vehicle.simulation.dt_s)
         .unwrap()
         .into_iter()
         .map(|p| CycleForces::new(p.kinematics, &vehicle.glider))
@@ -31,7 +32,7 @@ fn wheels(c: &mut Criterion) {
     for scheme in [Scheme::Midpoint, Scheme::Backward] {
         let v = vehicle.clone().with_scheme(scheme);
         group.bench_function(format!("report_{scheme}"), |b| {
-            b.iter(|| black_box(&v).wheels_report().unwrap())
+            b.iter(|| pevsize::sim::wheels::wheels_report(black_box(&v)).unwrap())
         });
     }
     group.finish();

@@ -1,273 +1,460 @@
-//! Energy, emissions, weighting and requirements (MODEL.md §10, §15).
+//! The metric registry: every figure an evaluation reports, by name with
+//! its unit (the CSV columns of a sweep, the names objectives, constraints
+//! and requirements choose from), and the requirement checks (MODEL.md §15).
 //!
-//! Fuel energy Wh/km = m_f·H_l/3600/km; WTW GHG g/km = Wh/km × factor per kWh
-//! / 1000; mpg (US) = distance in miles / fuel in US gallons. The 4-cycle
-//! weights apply to per-distance quantities; per-volume figures such as mpg
-//! are derived from the weighted consumption, and a weighted range is
-//! 1/Σ(w_c/range_c).
+//! Vehicle-level metrics ([`METRICS`]) are the procedure's weighted figures
+//! and the performance results. Per-cycle metrics ([`CYCLE_METRICS`]) exist
+//! for every cycle of the procedure and are named `<quantity>_<cycle>_<unit>`
+//! (`electric_range_udds505_km`, `mpg_hwfet`). A new metric is one more
+//! entry in a list.
 
-use serde::{Deserialize, Serialize};
+use crate::error::Result;
+use crate::powertrain::Powertrain;
+use crate::procedure::{PreparedCycle, Procedure};
+use crate::requirement::{Requirement, RequirementCheck};
+use crate::sim::evaluate::{
+    self, CycleReport, VehicleReport, WeightedElectric, WeightedFuel, WeightedHybrid,
+};
+use crate::sim::hybrid::HybridCycleReport;
+use crate::vehicle::Vehicle;
 
-use crate::error::{require_positive, Result};
-use crate::units::{L_PER_US_GALLON, M_PER_MILE};
-
-/// `[fuel]`: the fuel and its tank (defaults: E10 gasoline, study values).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Fuel {
-    /// Lower heating value H_l, MJ/kg.
-    pub lhv_mj_per_kg: f64,
-    /// Density, kg/L.
-    pub density_kg_per_l: f64,
-    /// Tank volume, L.
-    pub tank_l: f64,
-    /// Well-to-wheel GHG factor, g CO2e per kWh of fuel energy.
-    pub wtw_ghg_g_per_kwh: f64,
-    /// Count a full tank in the test mass.
-    pub fuel_in_test_mass: bool,
+/// What a powertrain has, for deciding which metrics exist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Capabilities {
+    /// It burns fuel.
+    pub fuel: bool,
+    /// It has a pack.
+    pub battery: bool,
+    /// It runs the hybrid CD/CS procedure.
+    pub hybrid: bool,
 }
 
-impl Default for Fuel {
-    fn default() -> Self {
-        Fuel {
-            lhv_mj_per_kg: 41.184,
-            density_kg_per_l: 0.746,
-            tank_l: 37.85,
-            wtw_ghg_g_per_kwh: 334.0,
-            fuel_in_test_mass: true,
+impl Capabilities {
+    /// The capabilities of `powertrain`.
+    pub fn of(powertrain: &impl Powertrain) -> Self {
+        Capabilities {
+            fuel: powertrain.has_engine(),
+            battery: powertrain.storage().is_some(),
+            hybrid: powertrain.hybrid().is_some(),
         }
     }
 }
 
-/// Fuel use over a distance, in report units.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct FuelUse {
-    /// Fuel mass, kg.
-    pub fuel_kg: f64,
-    /// Fuel volume, L.
-    pub fuel_l: f64,
-    /// Fuel energy per distance, Wh/km.
-    pub fuel_wh_per_km: f64,
-    /// Fuel volume per distance, L/100 km.
-    pub fuel_l_per_100km: f64,
-    /// US miles per gallon.
-    pub mpg: f64,
-    /// WTW GHG of the fuel, g CO2e/km.
-    pub ghg_g_per_km: f64,
-    /// Distance on a full tank, km.
-    pub range_km: f64,
+/// What a vehicle needs for a metric to exist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Needs {
+    /// Every vehicle.
+    Always,
+    /// An engine and no pack (fuel figures of a conventional car).
+    Engine,
+    /// A pack and no engine (a battery-electric vehicle).
+    Battery,
+    /// A hybrid (UF-weighted figures).
+    Hybrid,
 }
 
-impl Fuel {
-    /// Checks the table's values.
-    pub fn validate(&self) -> Result<()> {
-        require_positive("fuel.lhv_mj_per_kg", self.lhv_mj_per_kg)?;
-        require_positive("fuel.density_kg_per_l", self.density_kg_per_l)?;
-        require_positive("fuel.tank_l", self.tank_l)?;
-        crate::error::require_non_negative("fuel.wtw_ghg_g_per_kwh", self.wtw_ghg_g_per_kwh)
-    }
-
-    /// Mass of a full tank, kg.
-    pub fn tank_mass_kg(&self) -> f64 {
-        self.tank_l * self.density_kg_per_l
-    }
-
-    /// Fuel use of `fuel_j` joules of fuel energy over `distance_m`.
-    pub fn use_over(&self, fuel_j: f64, distance_m: f64) -> FuelUse {
-        let fuel_kg = fuel_j / (self.lhv_mj_per_kg * 1e6);
-        let fuel_l = fuel_kg / self.density_kg_per_l;
-        let km = distance_m / 1000.0;
-        let fuel_wh_per_km = fuel_j / 3600.0 / km;
-        let fuel_l_per_100km = 100.0 * fuel_l / km;
-        FuelUse {
-            fuel_kg,
-            fuel_l,
-            fuel_wh_per_km,
-            fuel_l_per_100km,
-            mpg: mpg_from_l_per_100km(fuel_l_per_100km),
-            ghg_g_per_km: fuel_wh_per_km * self.wtw_ghg_g_per_kwh / 1000.0,
-            range_km: self.tank_l / (fuel_l / km),
+impl Needs {
+    /// Whether a powertrain with `caps` has the metric.
+    pub fn met_by(self, caps: Capabilities) -> bool {
+        match self {
+            Needs::Always => true,
+            Needs::Engine => caps.fuel && !caps.battery,
+            Needs::Battery => caps.battery && !caps.fuel,
+            Needs::Hybrid => caps.hybrid,
         }
     }
 }
 
-/// US miles per gallon of a consumption in L/100 km.
-pub fn mpg_from_l_per_100km(l_per_100km: f64) -> f64 {
-    (100_000.0 / M_PER_MILE) / (l_per_100km / L_PER_US_GALLON)
+/// A vehicle-level metric: its name (with unit), what it needs, and how to
+/// read it from a report (`None`: not reached, such as a 0–60 mph time of a
+/// car that never gets to 60 mph).
+#[derive(Debug, Clone, Copy)]
+pub struct Metric {
+    /// Column and objective name, with its unit.
+    pub name: &'static str,
+    /// Which vehicles have it.
+    pub needs: Needs,
+    /// Its value in a report.
+    pub value: fn(&VehicleReport) -> Option<f64>,
 }
 
-/// Σ w·x over (weight, value) pairs.
-pub fn weighted_sum(pairs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
-    pairs.into_iter().map(|(w, x)| w * x).sum()
+/// A per-cycle metric: named `<stem>_<cycle>_<unit>` for each cycle.
+#[derive(Debug, Clone, Copy)]
+pub struct CycleMetric {
+    /// The quantity, without unit (`electric_range`).
+    pub stem: &'static str,
+    /// The unit suffix (`km`; empty for a dimensionless figure).
+    pub unit: &'static str,
+    /// Which vehicles have it.
+    pub needs: Needs,
+    /// Its value in one cycle's report.
+    pub value: fn(&CycleReport) -> Option<f64>,
 }
 
-/// The weighted range 1/Σ(w_c/range_c), km.
-pub fn weighted_range(pairs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
-    1.0 / pairs.into_iter().map(|(w, range)| w / range).sum::<f64>()
-}
-
-/// SAE J2841 fleet utility factor of a charge-depleting distance (MODEL.md §10).
-pub fn utility_factor(distance_km: f64) -> f64 {
-    const C: [f64; 6] = [10.52, -7.282, -26.37, 79.08, -77.36, 26.07];
-    const NORM_MI: f64 = 399.9;
-    let x = distance_km * 1000.0 / M_PER_MILE / NORM_MI;
-    let (sum, _) = C.iter().fold((0.0, 1.0), |(sum, power), c| {
-        (sum + c * power * x, power * x)
-    });
-    1.0 - (-sum).exp()
-}
-
-/// `[requirements]`: the EcoCAR targets (MODEL.md §15), each optional.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Requirements {
-    /// 4-cycle weighted (UF-weighted for a PHEV) energy, below, Wh/km.
-    pub energy_wh_per_km: f64,
-    /// 4-cycle weighted WTW GHG, below, g CO2e/km.
-    pub ghg_g_per_km: f64,
-    /// Range, above, km.
-    pub range_km: f64,
-    /// Top speed, above, km/h.
-    pub top_speed_kph: f64,
-    /// 0–60 mph, below, s.
-    pub accel_0_60_mph_s: f64,
-    /// Sustained grade at GVWR, at least, %.
-    pub sustained_grade_pct: f64,
-    /// Speed of the sustained-grade test, mph.
-    pub sustained_grade_speed_mph: f64,
-    /// Duration of the sustained-grade test, min.
-    pub sustained_grade_duration_min: f64,
-}
-
-impl Default for Requirements {
-    fn default() -> Self {
-        Requirements {
-            energy_wh_per_km: 370.0,
-            ghg_g_per_km: 120.0,
-            range_km: 320.0,
-            top_speed_kph: 135.0,
-            accel_0_60_mph_s: 11.0,
-            sustained_grade_pct: 3.5,
-            sustained_grade_speed_mph: 60.0,
-            sustained_grade_duration_min: 20.0,
+impl CycleMetric {
+    /// The metric's name on `cycle`.
+    pub fn name_on(&self, cycle: &str) -> String {
+        if self.unit.is_empty() {
+            format!("{}_{cycle}", self.stem)
+        } else {
+            format!("{}_{cycle}_{}", self.stem, self.unit)
         }
     }
 }
 
-/// Whether a requirement is an upper or a lower bound.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Bound {
-    /// The value must stay below the target.
-    Below,
-    /// The value must exceed the target.
-    Above,
-    /// The value must be at least the target.
-    AtLeast,
+fn weighted_fuel(r: &VehicleReport) -> Option<&WeightedFuel> {
+    r.weighted.as_ref().and_then(|w| w.fuel.as_ref())
 }
 
-/// One requirement's outcome.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RequirementCheck {
-    /// The value reached (`None` when it could not be reached at all).
-    pub value: Option<f64>,
-    /// The target.
-    pub target: f64,
-    /// Distance to the target on the passing side (negative: failing), in
-    /// the value's unit.
-    pub margin: Option<f64>,
-    /// Whether the requirement is met.
-    pub pass: bool,
-    /// The kind of bound.
-    pub bound: Bound,
+fn weighted_electric(r: &VehicleReport) -> Option<&WeightedElectric> {
+    r.weighted.as_ref().and_then(|w| w.electric.as_ref())
 }
 
-impl RequirementCheck {
-    /// Checks `value` against `target` under `bound`.
-    pub fn new(value: Option<f64>, target: f64, bound: Bound) -> Self {
-        let margin = value.map(|v| match bound {
-            Bound::Below => target - v,
-            Bound::Above | Bound::AtLeast => v - target,
-        });
-        let pass = match (margin, bound) {
-            (Some(m), Bound::AtLeast) => m >= 0.0,
-            (Some(m), _) => m > 0.0,
-            (None, _) => false,
-        };
-        RequirementCheck {
-            value,
-            target,
-            margin,
-            pass,
-            bound,
-        }
-    }
+fn weighted_hybrid(r: &VehicleReport) -> Option<&WeightedHybrid> {
+    r.weighted.as_ref().and_then(|w| w.hybrid.as_ref())
 }
 
-/// The names of the requirements, in report order.
-pub const REQUIREMENT_NAMES: [&str; 6] = [
-    "energy_wh_per_km",
-    "ghg_g_per_km",
-    "range_km",
-    "top_speed_kph",
-    "accel_0_60_mph_s",
-    "sustained_grade_pct",
+fn cycle_sum(r: &VehicleReport, get: fn(&CycleReport) -> f64) -> f64 {
+    r.cycles.iter().map(|(_, c)| get(c)).sum()
+}
+
+fn hybrid_figure(c: &CycleReport, get: fn(&HybridCycleReport) -> f64) -> Option<f64> {
+    c.hybrid.as_ref().map(get)
+}
+
+/// Every vehicle-level metric, in CSV column order (the per-cycle range
+/// columns of a hybrid go after `cs_mpg`, see [`columns`]).
+pub const METRICS: &[Metric] = &[
+    Metric {
+        name: "energy_wh_per_km",
+        needs: Needs::Always,
+        value: |r| r.weighted.as_ref().map(|w| w.energy_wh_per_km),
+    },
+    Metric {
+        name: "ghg_g_per_km",
+        needs: Needs::Always,
+        value: |r| r.weighted.as_ref().map(|w| w.ghg_g_per_km),
+    },
+    Metric {
+        name: "range_km",
+        needs: Needs::Always,
+        value: |r| r.weighted.as_ref().map(|w| w.range_km),
+    },
+    Metric {
+        name: "test_mass_kg",
+        needs: Needs::Always,
+        value: |r| Some(r.mass_kg.test),
+    },
+    Metric {
+        name: "accel_0_60_mph_s",
+        needs: Needs::Always,
+        value: |r| r.performance.accel_0_60_mph_s,
+    },
+    Metric {
+        name: "accel_0_100_kph_s",
+        needs: Needs::Always,
+        value: |r| r.performance.accel_0_100_kph_s,
+    },
+    Metric {
+        name: "passing_50_70_mph_s",
+        needs: Needs::Always,
+        value: |r| r.performance.passing_50_70_mph_s,
+    },
+    Metric {
+        name: "top_speed_kph",
+        needs: Needs::Always,
+        value: |r| Some(r.performance.top_speed_kph),
+    },
+    Metric {
+        name: "gradeability_60mph_pct",
+        needs: Needs::Always,
+        value: |r| Some(r.performance.gradeability_60mph_pct),
+    },
+    Metric {
+        name: "sustained_grade_gvwr_pct",
+        needs: Needs::Always,
+        value: |r| Some(r.performance.sustained_grade_gvwr_pct),
+    },
+    Metric {
+        name: "fuel_wh_per_km",
+        needs: Needs::Engine,
+        value: |r| weighted_fuel(r).map(|f| f.fuel_wh_per_km),
+    },
+    Metric {
+        name: "fuel_l_per_100km",
+        needs: Needs::Engine,
+        value: |r| weighted_fuel(r).map(|f| f.fuel_l_per_100km),
+    },
+    Metric {
+        name: "mpg",
+        needs: Needs::Engine,
+        value: |r| weighted_fuel(r).map(|f| f.mpg),
+    },
+    Metric {
+        name: "engine_mean_efficiency",
+        needs: Needs::Engine,
+        value: |r| weighted_fuel(r).map(|f| f.engine_mean_efficiency),
+    },
+    Metric {
+        name: "electricity_dc_wh_per_km",
+        needs: Needs::Battery,
+        value: |r| weighted_electric(r).map(|e| e.electricity_dc_wh_per_km),
+    },
+    Metric {
+        name: "electricity_ac_wh_per_km",
+        needs: Needs::Battery,
+        value: |r| weighted_electric(r).map(|e| e.electricity_ac_wh_per_km),
+    },
+    Metric {
+        name: "uf_fuel_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.uf_fuel_wh_per_km),
+    },
+    Metric {
+        name: "uf_electricity_dc_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.uf_electricity_dc_wh_per_km),
+    },
+    Metric {
+        name: "uf_electricity_ac_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.uf_electricity_ac_wh_per_km),
+    },
+    Metric {
+        name: "cs_fuel_wh_per_km",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.cs_fuel_wh_per_km),
+    },
+    Metric {
+        name: "cs_mpg",
+        needs: Needs::Hybrid,
+        value: |r| weighted_hybrid(r).map(|h| h.cs_mpg),
+    },
+    Metric {
+        name: "trace_miss_steps",
+        needs: Needs::Always,
+        value: |r| Some(cycle_sum(r, |c| c.trace_miss_steps as f64)),
+    },
+    Metric {
+        name: "trace_miss_energy_wh",
+        needs: Needs::Always,
+        value: |r| Some(cycle_sum(r, |c| c.trace_miss_energy_wh)),
+    },
 ];
 
-/// The values a vehicle reached, for checking against [`Requirements`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RequirementValues {
-    /// Weighted energy, Wh/km.
-    pub energy_wh_per_km: f64,
-    /// Weighted WTW GHG, g/km.
-    pub ghg_g_per_km: f64,
-    /// Range, km.
-    pub range_km: f64,
-    /// Top speed, km/h.
-    pub top_speed_kph: f64,
-    /// 0–60 mph, s (`None`: never reached).
-    pub accel_0_60_mph_s: Option<f64>,
-    /// Sustained grade at GVWR, %.
-    pub sustained_grade_pct: f64,
+/// Every per-cycle metric.
+pub const CYCLE_METRICS: &[CycleMetric] = &[
+    CycleMetric {
+        stem: "energy",
+        unit: "wh_per_km",
+        needs: Needs::Always,
+        value: |c| Some(c.energy_wh_per_km),
+    },
+    CycleMetric {
+        stem: "ghg",
+        unit: "g_per_km",
+        needs: Needs::Always,
+        value: |c| Some(c.ghg_g_per_km),
+    },
+    CycleMetric {
+        stem: "range",
+        unit: "km",
+        needs: Needs::Always,
+        value: |c| Some(c.range_km),
+    },
+    CycleMetric {
+        stem: "fuel",
+        unit: "wh_per_km",
+        needs: Needs::Engine,
+        value: |c| c.fuel.as_ref().map(|f| f.fuel_wh_per_km),
+    },
+    CycleMetric {
+        stem: "fuel",
+        unit: "l_per_100km",
+        needs: Needs::Engine,
+        value: |c| c.fuel.as_ref().map(|f| f.fuel_l_per_100km),
+    },
+    CycleMetric {
+        stem: "mpg",
+        unit: "",
+        needs: Needs::Engine,
+        value: |c| c.fuel.as_ref().map(|f| f.mpg),
+    },
+    CycleMetric {
+        stem: "electricity_dc",
+        unit: "wh_per_km",
+        needs: Needs::Battery,
+        value: |c| c.electric.as_ref().map(|e| e.electricity_dc_wh_per_km),
+    },
+    CycleMetric {
+        stem: "electricity_ac",
+        unit: "wh_per_km",
+        needs: Needs::Battery,
+        value: |c| c.electric.as_ref().map(|e| e.electricity_ac_wh_per_km),
+    },
+    CycleMetric {
+        stem: "electric_range",
+        unit: "km",
+        needs: Needs::Hybrid,
+        value: |c| hybrid_figure(c, |h| h.electric_range_km),
+    },
+    CycleMetric {
+        stem: "cd_range",
+        unit: "km",
+        needs: Needs::Hybrid,
+        value: |c| hybrid_figure(c, |h| h.cd_range_km),
+    },
+    CycleMetric {
+        stem: "cs_fuel",
+        unit: "wh_per_km",
+        needs: Needs::Hybrid,
+        value: |c| hybrid_figure(c, |h| h.cs_fuel_wh_per_km),
+    },
+    CycleMetric {
+        stem: "trace_miss_energy",
+        unit: "pct",
+        needs: Needs::Always,
+        value: |c| Some(c.trace_miss_energy_pct),
+    },
+];
+
+/// The per-cycle metrics a sweep shows on the procedure's range cycle.
+const RANGE_CYCLE_COLUMNS: [&str; 2] = ["electric_range", "cd_range"];
+
+/// A metric resolved for one vehicle and procedure.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MetricRef {
+    /// Its name, with unit.
+    pub name: String,
+    source: Source,
 }
 
-impl Requirements {
-    /// Checks every requirement, in [`REQUIREMENT_NAMES`] order.
-    pub fn check(&self, v: &RequirementValues) -> [(&'static str, RequirementCheck); 6] {
-        let checks = [
-            RequirementCheck::new(
-                Some(v.energy_wh_per_km),
-                self.energy_wh_per_km,
-                Bound::Below,
-            ),
-            RequirementCheck::new(Some(v.ghg_g_per_km), self.ghg_g_per_km, Bound::Below),
-            RequirementCheck::new(Some(v.range_km), self.range_km, Bound::Above),
-            RequirementCheck::new(Some(v.top_speed_kph), self.top_speed_kph, Bound::Above),
-            RequirementCheck::new(v.accel_0_60_mph_s, self.accel_0_60_mph_s, Bound::Below),
-            RequirementCheck::new(
-                Some(v.sustained_grade_pct),
-                self.sustained_grade_pct,
-                Bound::AtLeast,
-            ),
-        ];
-        let mut out = [("", checks[0]); 6];
-        for (slot, (name, check)) in out.iter_mut().zip(REQUIREMENT_NAMES.iter().zip(checks)) {
-            *slot = (name, check);
-        }
-        out
-    }
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    Vehicle(usize),
+    Cycle { metric: usize, cycle: usize },
+}
 
-    /// Checks the table's values.
-    pub fn validate(&self) -> Result<()> {
-        require_positive(
-            "requirements.sustained_grade_speed_mph",
-            self.sustained_grade_speed_mph,
-        )?;
-        require_positive(
-            "requirements.sustained_grade_duration_min",
-            self.sustained_grade_duration_min,
-        )
+impl MetricRef {
+    /// Its value in `report` (`None`: not reached, or not reported).
+    pub fn value(&self, report: &VehicleReport) -> Option<f64> {
+        match self.source {
+            Source::Vehicle(i) => (METRICS[i].value)(report),
+            Source::Cycle { metric, cycle } => report
+                .cycles
+                .get(cycle)
+                .and_then(|(_, c)| (CYCLE_METRICS[metric].value)(c)),
+        }
     }
+}
+
+fn vehicle_metric(i: usize) -> MetricRef {
+    MetricRef {
+        name: METRICS[i].name.to_string(),
+        source: Source::Vehicle(i),
+    }
+}
+
+fn cycle_metric(metric: usize, cycle: usize, name: &str) -> MetricRef {
+    MetricRef {
+        name: CYCLE_METRICS[metric].name_on(name),
+        source: Source::Cycle { metric, cycle },
+    }
+}
+
+/// Every metric a vehicle with `caps` has under `procedure`: the
+/// vehicle-level ones, then the per-cycle ones cycle by cycle.
+pub fn available(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
+    let mut all: Vec<MetricRef> = (0..METRICS.len())
+        .filter(|&i| METRICS[i].needs.met_by(caps))
+        .map(vehicle_metric)
+        .collect();
+    for (c, cycle) in procedure.cycles.iter().enumerate() {
+        all.extend(
+            (0..CYCLE_METRICS.len())
+                .filter(|&m| CYCLE_METRICS[m].needs.met_by(caps))
+                .map(|m| cycle_metric(m, c, cycle.cycle.name())),
+        );
+    }
+    all
+}
+
+/// The default CSV columns of a sweep: the vehicle-level metrics with, for
+/// a hybrid, the electric and charge-depleting range on the procedure's
+/// range cycle after `cs_mpg`.
+pub fn columns(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
+    let range_cycle = procedure
+        .cycles
+        .iter()
+        .position(|c| c.cycle.name() == procedure.range_cycle);
+    let mut out = Vec::new();
+    for (i, metric) in METRICS.iter().enumerate() {
+        if !metric.needs.met_by(caps) {
+            continue;
+        }
+        out.push(vehicle_metric(i));
+        if let (true, Some(cycle)) = (metric.name == "cs_mpg", range_cycle) {
+            for stem in RANGE_CYCLE_COLUMNS {
+                if let Some(m) = CYCLE_METRICS.iter().position(|m| m.stem == stem) {
+                    out.push(cycle_metric(m, cycle, &procedure.range_cycle));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The metric named `name` for a vehicle with `caps` under `procedure`.
+pub fn resolve(name: &str, caps: Capabilities, procedure: &Procedure) -> Option<MetricRef> {
+    available(caps, procedure)
+        .into_iter()
+        .find(|m| m.name == name)
+}
+
+/// Checks `requirements` against `report` (a requirement whose metric is
+/// not reported fails).
+pub fn check_requirements(
+    requirements: &[Requirement],
+    caps: Capabilities,
+    procedure: &Procedure,
+    report: &VehicleReport,
+) -> Vec<(String, RequirementCheck)> {
+    let metrics = available(caps, procedure);
+    requirements
+        .iter()
+        .map(|r| {
+            let value = metrics
+                .iter()
+                .find(|m| m.name == r.metric)
+                .and_then(|m| m.value(report));
+            (r.name.clone(), r.check(value))
+        })
+        .collect()
+}
+
+/// Evaluates `vehicle` over its procedure, with its requirement checks.
+pub fn evaluate<P: Powertrain>(vehicle: &Vehicle<P>) -> Result<VehicleReport> {
+    let sim = &vehicle.simulation;
+    evaluate_on(vehicle, &vehicle.procedure.prepare(sim.scheme, sim.dt_s)?)
+}
+
+/// Evaluates `vehicle` over `cycles` (prepared from its procedure, or one
+/// cycle), with the requirement checks when the figures are weighted.
+pub fn evaluate_on<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    cycles: &[PreparedCycle],
+) -> Result<VehicleReport> {
+    let mut report = evaluate::evaluate_on(vehicle, cycles)?;
+    if let (Some(_), Some(pt)) = (&report.weighted, &vehicle.powertrain) {
+        let caps = Capabilities::of(pt);
+        report.requirements = Some(check_requirements(
+            &vehicle.requirements,
+            caps,
+            &vehicle.procedure,
+            &report,
+        ));
+    }
+    Ok(report)
 }
 
 #[cfg(test)]
@@ -275,37 +462,58 @@ mod tests {
     use super::*;
 
     #[test]
-    fn mpg_of_the_golden_hrv_consumption() {
-        assert!((mpg_from_l_per_100km(11.1465) - 21.1021).abs() < 1e-3);
+    fn names_are_unique_and_carry_no_spaces() {
+        for (i, m) in METRICS.iter().enumerate() {
+            assert!(!m.name.contains(' '), "{}", m.name);
+            assert!(METRICS[..i].iter().all(|o| o.name != m.name), "{}", m.name);
+        }
+        for (i, m) in CYCLE_METRICS.iter().enumerate() {
+            let name = m.name_on("c");
+            assert!(
+                CYCLE_METRICS[..i].iter().all(|o| o.name_on("c") != name),
+                "{name}"
+            );
+        }
     }
 
     #[test]
-    fn fuel_use_of_one_litre_over_ten_km() {
-        let fuel = Fuel::default();
-        let one_litre_j = 0.746 * 41.184e6;
-        let u = fuel.use_over(one_litre_j, 10_000.0);
-        assert!((u.fuel_l - 1.0).abs() < 1e-12);
-        assert!((u.fuel_l_per_100km - 10.0).abs() < 1e-12);
-        assert!((u.range_km - 378.5).abs() < 1e-9);
-        assert!((u.ghg_g_per_km - u.fuel_wh_per_km * 0.334).abs() < 1e-12);
+    fn per_cycle_names_put_the_cycle_before_the_unit() {
+        let range = CYCLE_METRICS.iter().find(|m| m.stem == "electric_range");
+        assert_eq!(
+            range.unwrap().name_on("udds505"),
+            "electric_range_udds505_km"
+        );
+        let mpg = CYCLE_METRICS.iter().find(|m| m.stem == "mpg").unwrap();
+        assert_eq!(mpg.name_on("hwfet"), "mpg_hwfet");
     }
 
     #[test]
-    fn utility_factors_match_model_md_10() {
-        let km = |mi: f64| mi * M_PER_MILE / 1000.0;
-        assert!((utility_factor(km(10.0)) - 0.228).abs() < 5e-4);
-        assert!((utility_factor(km(40.0)) - 0.617).abs() < 5e-4);
-        assert!((utility_factor(km(100.0)) - 0.865).abs() < 5e-4);
-        assert!((utility_factor(52.604) - 0.5507).abs() < 5e-5);
-        assert_eq!(utility_factor(0.0), 0.0);
-    }
-
-    #[test]
-    fn requirement_bounds_and_margins() {
-        let below = RequirementCheck::new(Some(9.0), 11.0, Bound::Below);
-        assert!(below.pass && below.margin == Some(2.0));
-        assert!(!RequirementCheck::new(Some(11.0), 11.0, Bound::Below).pass);
-        assert!(RequirementCheck::new(Some(3.5), 3.5, Bound::AtLeast).pass);
-        assert!(!RequirementCheck::new(None, 11.0, Bound::Below).pass);
+    fn hybrid_columns_show_the_range_cycle() {
+        let caps = Capabilities {
+            fuel: true,
+            battery: true,
+            hybrid: true,
+        };
+        let names: Vec<String> = columns(caps, &Procedure::ecocar())
+            .into_iter()
+            .map(|m| m.name)
+            .collect();
+        let at = |n: &str| names.iter().position(|x| x == n).unwrap();
+        assert_eq!(at("electric_range_udds505_km"), at("cs_mpg") + 1);
+        assert_eq!(at("cd_range_udds505_km"), at("cs_mpg") + 2);
+        assert!(!names.contains(&"mpg".to_string()));
+        let conventional = Capabilities {
+            fuel: true,
+            battery: false,
+            hybrid: false,
+        };
+        assert!(resolve("mpg", conventional, &Procedure::ecocar()).is_some());
+        assert!(resolve("mpg_us06_city", conventional, &Procedure::ecocar()).is_some());
+        assert!(resolve(
+            "electricity_ac_wh_per_km",
+            conventional,
+            &Procedure::ecocar()
+        )
+        .is_none());
     }
 }

@@ -34,6 +34,11 @@ pub fn wh_per_km(energy_j: f64, distance_m: f64) -> f64 {
     (energy_j / J_PER_WH) / (distance_m / 1000.0)
 }
 
+/// US miles per gallon of a consumption in L/100 km.
+pub fn mpg_from_l_per_100km(l_per_100km: f64) -> f64 {
+    (100_000.0 / M_PER_MILE) / (l_per_100km / L_PER_US_GALLON)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -41,6 +46,11 @@ mod tests {
     #[test]
     fn sixty_mph_in_mps() {
         assert!((60.0 * MPS_PER_MPH - 26.8224).abs() < 1e-12);
+    }
+
+    #[test]
+    fn mpg_of_the_golden_hrv_consumption() {
+        assert!((mpg_from_l_per_100km(11.1465) - 21.1021).abs() < 1e-3);
     }
 
     #[test]

@@ -57,15 +57,17 @@ fn rows(points: &[MapPoint]) -> Vec<Vec<String>> {
 /// Builds the map and prints it or writes it to `--out`.
 pub fn run(args: &MapArgs) -> anyhow::Result<String> {
     let vehicle = Vehicle::from_file(&args.vehicle)?;
-    let points = match &vehicle.powertrain {
-        Powertrain::Conventional(c) => efficiency_map(&c.engine, args.speeds, args.torques),
-        Powertrain::Electric(e) => efficiency_map(&e.motor, args.speeds, args.torques),
-        Powertrain::Parallel(p) if args.motor => {
-            efficiency_map(&p.motor, args.speeds, args.torques)
-        }
-        Powertrain::Parallel(p) => efficiency_map(&p.engine, args.speeds, args.torques),
-        _ => bail!("{}: has no engine or motor to map", args.vehicle.display()),
+    let Some(powertrain) = &vehicle.powertrain else {
+        bail!("{}: has no engine or motor to map", args.vehicle.display());
     };
+    let machines = powertrain.machines();
+    let role = if args.motor { "motor" } else { "engine" };
+    let machine = machines
+        .iter()
+        .find(|m| m.role == role)
+        .or_else(|| machines.first().filter(|_| !args.motor))
+        .ok_or_else(|| anyhow::anyhow!("{}: has no {role} to map", args.vehicle.display()))?;
+    let points = efficiency_map(machine.map.as_ref(), args.speeds, args.torques);
     let text = csv_text(&HEADER, &rows(&points))?;
     match &args.out {
         None => Ok(text),

@@ -8,8 +8,8 @@ use anyhow::Context;
 use super::output::{csv_text, fixed, json_text, text_table, Format};
 use pevsize::cycle::load_cycle;
 use pevsize::powertrain::control::Strategy;
+use pevsize::procedure::PreparedCycle;
 use pevsize::sim::evaluate::VehicleReport;
-use pevsize::sim::PreparedCycle;
 use pevsize::Vehicle;
 
 /// Arguments of `pevsize simulate`.
@@ -40,7 +40,15 @@ fn parse_strategy(text: &str) -> Result<Strategy, String> {
 pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
     let mut vehicle = Vehicle::from_file(&args.vehicle)?;
     if let Some(strategy) = args.strategy {
-        vehicle = vehicle.with_strategy(strategy).context("--strategy")?;
+        let hybrid = vehicle
+            .powertrain
+            .as_mut()
+            .is_some_and(|p| p.set_strategy(strategy));
+        if !hybrid {
+            anyhow::bail!(
+                "--strategy: only a hybrid (engine + motor) has an energy-management strategy"
+            );
+        }
     }
     let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
     let single = match &args.cycle {
@@ -48,8 +56,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
         None => None,
     };
     let report = match &single {
-        Some(cycle) => vehicle.evaluate_on(std::slice::from_ref(cycle)),
-        None => vehicle.evaluate(),
+        Some(cycle) => pevsize::evaluate_on(&vehicle, std::slice::from_ref(cycle)),
+        None => pevsize::evaluate(&vehicle),
     }
     .with_context(|| args.vehicle.display().to_string())?;
     if let Some(path) = &args.trace {
@@ -74,7 +82,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
 
 fn write_trace(vehicle: &Vehicle, cycle: &PreparedCycle, path: &Path) -> anyhow::Result<()> {
     let mut rows = Vec::new();
-    vehicle.trace(cycle, |row| rows.push(row));
+    pevsize::sim::trace::trace(vehicle, cycle, |row| rows.push(row))?;
     let mut writer = csv::Writer::from_writer(Vec::new());
     for row in &rows {
         writer.serialize(row)?;

@@ -18,7 +18,7 @@ use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::output::{csv_text, json_text, write_atomically};
-use pevsize::sweep::output::{self, Columns, DesignRow, ShardFront};
+use pevsize::sweep::output::{self, DesignRow, Layout, ShardFront};
 use pevsize::sweep::{FrontKind, Observer, Outcome, Shard, Summary, Sweep};
 
 /// Arguments of `pevsize sweep`.
@@ -105,7 +105,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
         .context("cannot start the worker threads")?;
     let range = shard.range(sweep.grid.size());
     let progress = Progress::new(range.end - range.start)?;
-    let header = output::header(&sweep);
+    let header = Layout::of(&sweep).header();
     let outcome = if args.all {
         pool.install(|| run_with_all(&sweep, shard, &progress, &header, &out))?
     } else {
@@ -146,7 +146,7 @@ fn run_with_all(
     writer.write_record(header)?;
     let mut sink = |row: &DesignRow| {
         writer
-            .write_record(&row.record)
+            .write_record(row.record())
             .map_err(|e| pevsize::Error::Io {
                 path: out.join(ALL),
                 source: e.into(),
@@ -162,7 +162,7 @@ fn run_with_all(
 
 fn write_outputs(out: &Path, header: &[String], outcome: &Outcome) -> anyhow::Result<()> {
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    let rows: Vec<Vec<String>> = outcome.front.iter().map(|r| r.record.clone()).collect();
+    let rows: Vec<Vec<String>> = outcome.front.iter().map(DesignRow::record).collect();
     let front = csv_text(&header, &rows)?;
     write_atomically(&out.join(FRONT), front.as_bytes())
         .with_context(|| format!("cannot write {}", out.join(FRONT).display()))?;
@@ -233,10 +233,12 @@ fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
     let file = File::open(dir.join(FRONT)).with_context(|| format!("cannot read {FRONT}"))?;
     let mut reader = csv::Reader::from_reader(file);
     let header: Vec<String> = reader.headers()?.iter().map(String::from).collect();
-    let columns = Columns::find(&header, &summary.objectives)?;
+    if header != summary.layout.header() {
+        bail!("{FRONT}: its columns are not those {SUMMARY} describes");
+    }
     let rows = reader
         .records()
-        .map(|r| Ok(columns.row(r?.iter().map(String::from).collect())?))
+        .map(|r| Ok(summary.layout.row(&r?)?))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let source = dir.display().to_string();
     Ok((

@@ -57,7 +57,7 @@ pub fn run(args: &WheelsArgs) -> anyhow::Result<String> {
     if let Some(scheme) = args.scheme {
         vehicle = vehicle.with_scheme(scheme);
     }
-    let report = vehicle.wheels_report().context("at-the-wheels analysis")?;
+    let report = pevsize::sim::wheels::wheels_report(&vehicle).context("at-the-wheels analysis")?;
     match args.format {
         Format::Json => json_text(&report),
         Format::Csv => csv_text(&["cycle", "quantity", "value"], &long_rows(&report)),

@@ -24,25 +24,54 @@
 //! (n_s·V_max − V_oc)/R (no vertex when charging). A request beyond a limit is
 //! served at the limit and flagged, never an error and never NaN.
 //!
+//! [`Battery`] is the interface the powertrains use: one table lookup per step
+//! ([`Battery::electrical_state`]), the limits of the step within a SOC window,
+//! and the step itself. [`PackState`] carries what an energy management needs
+//! to price battery power (chemical power as a convex function of terminal
+//! power). [`BatteryModel`] is the closed set a vehicle file can name.
+//!
 //! `modules` groups the series cells; it does not enter the physics or the
 //! mass model (which counts module packaging per cell) but must divide
 //! `series` (default 1).
-
-use std::path::Path;
-
-use serde::Deserialize;
 
 use crate::error::{require_non_negative, Error, Result};
 use crate::units::C_PER_AH;
 
 mod cell;
 
-pub use cell::{Cell, CellSource, CellSpec, CellState, A123_AMP20_TOML};
+pub use cell::{Cell, CellParams, CellState};
 
 /// An electrochemical energy store seen from its terminals.
 pub trait Battery {
-    /// Open-circuit voltage at state of charge `soc` (fraction), V.
-    fn open_circuit_voltage_v(&self, soc: f64) -> f64;
+    /// Open-circuit voltage and resistances at state of charge `soc`
+    /// (fraction): one table lookup for a whole step.
+    fn electrical_state(&self, soc: f64) -> PackElectrical;
+
+    /// Largest discharge and charge terminal powers (both ≥ 0) over a step
+    /// of `dt_s` from `soc` with electrical state `state`, respecting the
+    /// electrical limits and keeping the SOC within [`soc_min`, `soc_max`], W.
+    fn window_limits_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        soc_min: f64,
+        soc_max: f64,
+        dt_s: f64,
+    ) -> (f64, f64);
+
+    /// One step of `dt_s` seconds from `soc` (electrical state `state`) at
+    /// terminal power `terminal_power_w` (W, > 0 discharge). A request beyond
+    /// a limit (or a NaN request, served as zero) is flagged in
+    /// [`BatteryStep::limited`]. Outside the tables' SOC range their end
+    /// values hold; keeping the SOC in its window is the caller's job. Does
+    /// not allocate or fail.
+    fn step_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        terminal_power_w: f64,
+        dt_s: f64,
+    ) -> BatteryStep;
 
     /// Charge capacity, Ah.
     fn capacity_ah(&self) -> f64;
@@ -60,17 +89,34 @@ pub trait Battery {
     /// magnitude, W (≥ 0; the step's power is then −this).
     fn max_charge_power_w(&self, soc: f64) -> f64;
 
-    /// One step of `dt_s` seconds from `soc` at terminal power
-    /// `terminal_power_w` (W, > 0 discharge). A request beyond a limit (or a
-    /// NaN request, served as zero) is flagged in [`BatteryStep::limited`].
-    /// Outside the tables' SOC range their end values hold; keeping the SOC
-    /// in its window is the caller's job. Does not allocate or fail.
-    fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep;
+    /// Open-circuit voltage at `soc`, V.
+    fn open_circuit_voltage_v(&self, soc: f64) -> f64 {
+        self.electrical_state(soc).v_oc
+    }
 
-    /// Largest discharge and charge terminal powers (both ≥ 0) over a step
-    /// of `dt_s` from `soc` that respect the electrical limits and keep the
-    /// SOC within [`soc_min`, `soc_max`], W.
-    fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64);
+    /// One step of `dt_s` from `soc` at terminal power `terminal_power_w`.
+    fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep {
+        self.step_with(&self.electrical_state(soc), soc, terminal_power_w, dt_s)
+    }
+
+    /// [`Battery::window_limits_with`] at `soc`, W.
+    fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64) {
+        self.window_limits_with(&self.electrical_state(soc), soc, soc_min, soc_max, dt_s)
+    }
+
+    /// The battery at the start of a step of `dt_s` from `soc` within
+    /// `window`: its electrical state and power limits.
+    #[inline]
+    fn pack_state(&self, soc: f64, window: SocWindow, dt_s: f64) -> PackState {
+        let electrical = self.electrical_state(soc);
+        let (max_discharge_w, max_charge_w) =
+            self.window_limits_with(&electrical, soc, window.min, window.max, dt_s);
+        PackState {
+            electrical,
+            max_discharge_w,
+            max_charge_w,
+        }
+    }
 }
 
 /// The outcome of a battery step.
@@ -90,6 +136,84 @@ pub struct BatteryStep {
     pub soc_after: f64,
     /// Whether the request exceeded a limit and was served at the limit.
     pub limited: bool,
+}
+
+/// A pack's electrical state at one SOC (one table search for all three).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackElectrical {
+    /// Open-circuit voltage, V.
+    pub v_oc: f64,
+    /// Charge resistance, Ω.
+    pub r_charge_ohm: f64,
+    /// Discharge resistance, Ω.
+    pub r_discharge_ohm: f64,
+}
+
+impl PackElectrical {
+    /// Chemical power V_oc·I for terminal power `terminal_w` (> 0 discharge)
+    /// under the Rint model, W: V_oc·2P/(V_oc + √(V_oc² − 4RP)), R the
+    /// discharge or charge resistance; convex in `terminal_w`.
+    #[inline]
+    pub fn chemical_w(&self, terminal_w: f64) -> f64 {
+        let r = if terminal_w >= 0.0 {
+            self.r_discharge_ohm
+        } else {
+            self.r_charge_ohm
+        };
+        let root = (self.v_oc * self.v_oc - 4.0 * r * terminal_w)
+            .max(0.0)
+            .sqrt();
+        self.v_oc * 2.0 * terminal_w / (self.v_oc + root)
+    }
+
+    /// Terminal powers (discharge side, charge side) at which the marginal
+    /// chemical power d(chem)/dP equals `slope` (> 0), W.
+    #[inline]
+    pub fn terminal_w_at_marginal(&self, slope: f64) -> [f64; 2] {
+        let factor = self.v_oc * self.v_oc * (1.0 - 1.0 / (slope * slope)) / 4.0;
+        [factor / self.r_discharge_ohm, factor / self.r_charge_ohm]
+    }
+}
+
+/// The battery at the start of a step: what the solvers need to price power.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackState {
+    /// Open-circuit voltage and resistances.
+    pub electrical: PackElectrical,
+    /// Largest discharge terminal power this step (limits and window), W.
+    pub max_discharge_w: f64,
+    /// Largest charge terminal power magnitude this step, W.
+    pub max_charge_w: f64,
+}
+
+impl PackState {
+    /// Chemical power for terminal power `terminal_w`, W
+    /// ([`PackElectrical::chemical_w`]).
+    #[inline]
+    pub fn chemical_w(&self, terminal_w: f64) -> f64 {
+        self.electrical.chemical_w(terminal_w)
+    }
+}
+
+/// The usable SOC window of a pack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SocWindow {
+    /// Bottom of the window, fraction.
+    pub min: f64,
+    /// Top of the window, fraction.
+    pub max: f64,
+}
+
+impl SocWindow {
+    /// Terminal power `battery` can hold for `duration_s` within this window:
+    /// its discharge limit at the bottom, or its usable energy over the
+    /// duration, whichever is smaller, W.
+    pub fn sustained_power_w(&self, battery: &impl Battery, duration_s: f64) -> f64 {
+        let usable_j = battery.nominal_energy_j() * (self.max - self.min);
+        battery
+            .max_discharge_power_w(self.min)
+            .min(usable_j / duration_s)
+    }
 }
 
 /// Pack mass beyond the cells: module packaging per cell and a pack overhead.
@@ -306,30 +430,8 @@ impl Battery for CellPack {
         -power_at_current(v_oc, r_ohm, -self.charge_limit_a(v_oc, r_ohm))
     }
 
-    fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64) {
-        self.window_limits_with(&self.electrical_state(soc), soc, soc_min, soc_max, dt_s)
-    }
-
-    fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep {
-        self.step_with(&self.electrical_state(soc), soc, terminal_power_w, dt_s)
-    }
-}
-
-/// A pack's electrical state at one SOC (one table search for all three).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PackElectrical {
-    /// Open-circuit voltage, V.
-    pub v_oc: f64,
-    /// Charge resistance, Ω.
-    pub r_charge_ohm: f64,
-    /// Discharge resistance, Ω.
-    pub r_discharge_ohm: f64,
-}
-
-impl CellPack {
-    /// OCV and resistances of the pack at `soc`.
     #[inline]
-    pub fn electrical_state(&self, soc: f64) -> PackElectrical {
+    fn electrical_state(&self, soc: f64) -> PackElectrical {
         let cell = self.cell.state(soc);
         PackElectrical {
             v_oc: f64::from(self.series) * cell.ocv_v,
@@ -338,9 +440,8 @@ impl CellPack {
         }
     }
 
-    /// [`Battery::window_power_limits_w`] from a state already looked up.
     #[inline]
-    pub fn window_limits_with(
+    fn window_limits_with(
         &self,
         state: &PackElectrical,
         soc: f64,
@@ -362,9 +463,8 @@ impl CellPack {
         )
     }
 
-    /// [`Battery::step`] from a state already looked up.
     #[inline]
-    pub fn step_with(
+    fn step_with(
         &self,
         state: &PackElectrical,
         soc: f64,
@@ -396,93 +496,98 @@ impl CellPack {
     }
 }
 
-/// The `[battery]` table of a vehicle file, as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BatterySpec {
-    /// The cell: a file path (relative to the vehicle file) or inline table.
-    pub cell: CellSource,
-    /// Cells in series, n_s.
-    pub series: u32,
-    /// Cells in parallel, n_p.
-    pub parallel: u32,
-    /// Modules the series string is grouped in (default 1; divides `series`).
-    #[serde(default = "default_modules")]
-    pub modules: u32,
-    /// Bottom of the usable SOC window, fraction (default 0.10).
-    #[serde(default = "default_soc_min")]
-    pub soc_min: f64,
-    /// Top of the usable SOC window, fraction (default 0.95).
-    #[serde(default = "default_soc_max")]
-    pub soc_max: f64,
-    /// Module packaging mass per cell, kg (default 5.2/45).
-    #[serde(default)]
-    pub module_mass_per_cell_kg: Option<f64>,
-    /// Pack overhead, fraction (default 0.10).
-    #[serde(default)]
-    pub pack_overhead: Option<f64>,
+/// The battery models a vehicle file can name.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum BatteryModel {
+    /// A series–parallel pack of identical cells (MODEL.md §11).
+    Cells(CellPack),
 }
 
-fn default_modules() -> u32 {
-    1
+impl BatteryModel {
+    /// The pack of cells, when the model is one.
+    pub fn cell_pack(&self) -> Option<&CellPack> {
+        match self {
+            BatteryModel::Cells(p) => Some(p),
+        }
+    }
 }
 
-fn default_soc_min() -> f64 {
-    BatterySpec::DEFAULT_SOC_MIN
-}
-
-fn default_soc_max() -> f64 {
-    BatterySpec::DEFAULT_SOC_MAX
-}
-
-impl BatterySpec {
-    /// Default bottom of the usable SOC window (MODEL.md §11).
-    pub const DEFAULT_SOC_MIN: f64 = 0.10;
-    /// Default top of the usable SOC window (MODEL.md §11).
-    pub const DEFAULT_SOC_MAX: f64 = 0.95;
-
-    /// Validates the table and builds the pack; a cell file is read relative
-    /// to `base_dir` (the vehicle file's directory). Errors name
-    /// `battery.<key>` or `battery.cell.<key>`.
-    pub fn build(&self, base_dir: &Path) -> Result<CellPack> {
-        self.check_soc_window()?;
-        let cell = self.cell.build(base_dir)?;
-        let defaults = PackMassModel::default();
-        let mass_model = PackMassModel {
-            module_mass_per_cell_kg: self
-                .module_mass_per_cell_kg
-                .unwrap_or(defaults.module_mass_per_cell_kg),
-            pack_overhead: self.pack_overhead.unwrap_or(defaults.pack_overhead),
-        };
-        CellPack::new(cell, self.series, self.parallel, self.modules, mass_model)
+impl Battery for BatteryModel {
+    #[inline(always)]
+    fn electrical_state(&self, soc: f64) -> PackElectrical {
+        match self {
+            BatteryModel::Cells(p) => p.electrical_state(soc),
+        }
     }
 
-    fn check_soc_window(&self) -> Result<()> {
-        if !(0.0..1.0).contains(&self.soc_min) {
-            return Err(Error::invalid(
-                "battery.soc_min",
-                format!("must be at least 0 and below 1, got {}", self.soc_min),
-            ));
+    #[inline(always)]
+    fn window_limits_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        soc_min: f64,
+        soc_max: f64,
+        dt_s: f64,
+    ) -> (f64, f64) {
+        match self {
+            BatteryModel::Cells(p) => p.window_limits_with(state, soc, soc_min, soc_max, dt_s),
         }
-        if !(self.soc_max > self.soc_min && self.soc_max <= 1.0) {
-            return Err(Error::invalid(
-                "battery.soc_max",
-                format!(
-                    "must be above soc_min ({}) and at most 1, got {}",
-                    self.soc_min, self.soc_max
-                ),
-            ));
+    }
+
+    #[inline(always)]
+    fn step_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        terminal_power_w: f64,
+        dt_s: f64,
+    ) -> BatteryStep {
+        match self {
+            BatteryModel::Cells(p) => p.step_with(state, soc, terminal_power_w, dt_s),
         }
-        Ok(())
+    }
+
+    fn capacity_ah(&self) -> f64 {
+        match self {
+            BatteryModel::Cells(p) => p.capacity_ah(),
+        }
+    }
+
+    fn nominal_energy_j(&self) -> f64 {
+        match self {
+            BatteryModel::Cells(p) => p.nominal_energy_j(),
+        }
+    }
+
+    fn mass_kg(&self) -> f64 {
+        match self {
+            BatteryModel::Cells(p) => p.mass_kg(),
+        }
+    }
+
+    fn max_discharge_power_w(&self, soc: f64) -> f64 {
+        match self {
+            BatteryModel::Cells(p) => p.max_discharge_power_w(soc),
+        }
+    }
+
+    fn max_charge_power_w(&self, soc: f64) -> f64 {
+        match self {
+            BatteryModel::Cells(p) => p.max_charge_power_w(soc),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use std::path::PathBuf;
+    use std::path::{Path, PathBuf};
+
+    use serde::Deserialize;
 
     use super::*;
     use crate::config;
+    use crate::config::components::{BatterySpec, CellSpec};
 
     fn a123() -> Cell {
         CellSpec::a123_amp20().unwrap().build().unwrap()
@@ -519,7 +624,7 @@ mod tests {
         let text = "[battery]\ncell = \"cells/a123_amp20.toml\"\nseries = 105\nparallel = 7\nmodules = 7\n";
         let spec = spec(text);
         assert_eq!((spec.soc_min, spec.soc_max), (0.10, 0.95));
-        let bev = spec.build(&vehicles_dir()).unwrap();
+        let bev = spec.build(Some(&vehicles_dir())).unwrap();
         assert_eq!((bev.cell_count(), bev.modules()), (735, 7));
         assert!((bev.nominal_energy_j() / 3.6e6 - 46.08).abs() < 0.01);
         assert!((bev.mass_kg() - 494.4).abs() < 0.1, "{}", bev.mass_kg());
@@ -664,7 +769,7 @@ mod tests {
         assert_eq!(new(105, 7, 4), "battery.modules");
         assert_eq!(new(105, 7, 0), "battery.modules");
         let base = "[battery]\ncell = \"cells/a123_amp20.toml\"\nseries = 105\nparallel = 2\n";
-        let build = |extra: &str| spec(&format!("{base}{extra}")).build(&vehicles_dir());
+        let build = |extra: &str| spec(&format!("{base}{extra}")).build(Some(&vehicles_dir()));
         assert!(build("").is_ok());
         let field = |extra: &str| field_of(build(extra).unwrap_err());
         assert_eq!(field("soc_min = 0.9\nsoc_max = 0.5\n"), "battery.soc_max");
@@ -675,7 +780,9 @@ mod tests {
             field("module_mass_per_cell_kg = -1.0\n"),
             "battery.module_mass_per_cell_kg"
         );
-        let missing = spec(base).build(Path::new("/nonexistent")).unwrap_err();
+        let missing = spec(base)
+            .build(Some(Path::new("/nonexistent")))
+            .unwrap_err();
         assert_eq!(field_of(missing), "battery.cell");
     }
 

@@ -62,6 +62,19 @@ pub trait Transmission {
             force / self.efficiency()
         }
     }
+
+    /// Lowest gear whose road speed at input speed `max_input_radps` is at
+    /// least `speed_mps` (the EcoCAR report's shift); the top gear when none is.
+    fn lowest_gear_for_speed(
+        &self,
+        speed_mps: f64,
+        max_input_radps: f64,
+        wheel_radius_m: f64,
+    ) -> usize {
+        (0..self.gear_count())
+            .find(|&g| speed_mps <= max_input_radps * wheel_radius_m / self.ratio(g))
+            .unwrap_or(self.gear_count() - 1)
+    }
 }
 
 /// A gearbox of fixed overall ratios (a single reduction is one gear).
@@ -122,19 +135,6 @@ impl Gearbox {
             mass_kg,
         })
     }
-
-    /// Lowest gear whose road speed at input speed `max_input_radps` is at
-    /// least `speed_mps` (the EcoCAR report's shift); the top gear when none is.
-    pub fn lowest_gear_for_speed(
-        &self,
-        speed_mps: f64,
-        max_input_radps: f64,
-        wheel_radius_m: f64,
-    ) -> usize {
-        (0..self.gear_count())
-            .find(|&g| speed_mps <= max_input_radps * wheel_radius_m / self.ratio(g))
-            .unwrap_or(self.gear_count() - 1)
-    }
 }
 
 impl Transmission for Gearbox {
@@ -158,71 +158,6 @@ impl Transmission for Gearbox {
 
     fn mass_kg(&self) -> f64 {
         self.mass_kg
-    }
-}
-
-/// The `[transmission]` table: `gears` + `final_drive` for a stepped gearbox,
-/// or `ratio` for a single reduction.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TransmissionSpec {
-    /// Gearbox ratios, first gear first.
-    pub gears: Option<Vec<f64>>,
-    /// Final-drive ratio (stepped gearbox).
-    pub final_drive: Option<f64>,
-    /// Factor on every gear ratio (default 1).
-    #[serde(default = "one")]
-    pub ratio_scale: f64,
-    /// Single-reduction ratio.
-    pub ratio: Option<f64>,
-    /// Driveline efficiency η_dr (gearbox + final drive + rest).
-    pub efficiency: f64,
-    /// Mass, kg (default 0).
-    #[serde(default)]
-    pub mass_kg: f64,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl TransmissionSpec {
-    /// Builds the gearbox this table describes.
-    pub fn build(&self) -> Result<Gearbox> {
-        match (&self.gears, self.ratio) {
-            (Some(gears), None) => {
-                let final_drive = self.final_drive.ok_or_else(|| {
-                    Error::invalid(
-                        "transmission.final_drive",
-                        "a stepped gearbox needs a final_drive",
-                    )
-                })?;
-                Gearbox::stepped(
-                    gears,
-                    final_drive,
-                    self.ratio_scale,
-                    self.efficiency,
-                    self.mass_kg,
-                )
-            }
-            (None, Some(ratio)) => {
-                if self.final_drive.is_some() {
-                    return Err(Error::invalid(
-                        "transmission.final_drive",
-                        "a single reduction has only `ratio`",
-                    ));
-                }
-                Gearbox::single(ratio * self.ratio_scale, self.efficiency, self.mass_kg)
-            }
-            (Some(_), Some(_)) => Err(Error::invalid(
-                "transmission",
-                "give either `gears` (stepped gearbox) or `ratio` (single reduction), not both",
-            )),
-            (None, None) => Err(Error::invalid(
-                "transmission",
-                "needs `gears` and `final_drive` (stepped gearbox) or `ratio` (single reduction)",
-            )),
-        }
     }
 }
 

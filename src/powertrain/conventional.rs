@@ -13,11 +13,14 @@
 //! With `idle_fuel = false` (the report's assumption) every non-propulsion
 //! step costs nothing. Nothing here allocates or builds errors per step.
 
-use crate::components::engine::{Engine, SpeedPoint, WillansEngine};
-use crate::components::transmission::{Gearbox, Shift, Transmission, MAX_GEARS};
-use crate::components::CycleForces;
+use super::{
+    run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepLosses,
+    StepOutcome, StepRecord, StepServer, Storage, TraceColumns, Traction, WheelDemand,
+};
+use crate::components::engine::{Engine, EngineAtSpeed, EngineModel};
+use crate::components::transmission::{Gearbox, Shift, Transmission};
+use crate::components::{CycleForces, EngineMap};
 use crate::kinematics::{Step, StepKind};
-use crate::sim::performance::Traction;
 
 /// Control settings of a conventional car (`[simulation]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,13 +35,14 @@ pub struct ConventionalControl {
     pub min_in_gear_radps: f64,
 }
 
-/// Engine + gearbox + accessory load.
+/// Engine + gearbox + accessory load, generic over the engine model `E` and
+/// the transmission `T`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Conventional {
+pub struct Conventional<E = EngineModel, T = Gearbox> {
     /// The engine.
-    pub engine: WillansEngine,
+    pub engine: E,
     /// The stepped gearbox (overall ratios include the final drive).
-    pub gearbox: Gearbox,
+    pub gearbox: T,
     /// Mechanical accessory load, W.
     pub accessory_w: f64,
     /// Clutch launch speed ω_launch, rad/s.
@@ -47,9 +51,9 @@ pub struct Conventional {
     pub control: ConventionalControl,
 }
 
-/// How the engine serves one step.
+/// How the engine serves one step (converted to a [`StepOutcome`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct EngineStep {
+struct EngineStep {
     /// Gear index (0 = first), for steps with the engine coupled.
     pub gear: usize,
     /// Engine speed, rad/s (0 when off or unfuelled).
@@ -70,7 +74,7 @@ pub struct EngineStep {
 
 impl EngineStep {
     /// Fuelled shaft power incl. accessories and slip, W.
-    pub fn shaft_w(&self) -> f64 {
+    fn shaft_w(&self) -> f64 {
         if self.fuel_w > 0.0 {
             self.torque_nm * self.speed_radps
         } else {
@@ -79,7 +83,7 @@ impl EngineStep {
     }
 }
 
-impl Conventional {
+impl<E: Engine, T: Transmission> Conventional<E, T> {
     fn floor_radps(&self, gear: usize) -> f64 {
         let idle = self.engine.idle_speed_radps();
         if gear == 0 {
@@ -98,31 +102,32 @@ impl Conventional {
         clutch_nm: f64,
         accessory_w: f64,
         lock_radps: f64,
-    ) -> Option<SpeedPoint> {
+    ) -> Option<E::AtSpeed<'_>> {
         let lo = self.engine.idle_speed_radps().max(lock_radps);
         let hi = self.launch_speed_radps.max(lock_radps);
         if lo > self.engine.max_speed_radps() {
             return None;
         }
-        let surplus = |p: &SpeedPoint| p.max_torque_nm - clutch_nm - accessory_w / p.speed_radps;
-        let low_point = self.engine.speed_point(lo);
+        let surplus =
+            |p: &E::AtSpeed<'_>| p.max_torque_nm() - clutch_nm - accessory_w / p.speed_radps();
+        let low_point = self.engine.at_speed(lo);
         if surplus(&low_point) >= 0.0 {
             return Some(low_point);
         }
-        let high_point = self.engine.speed_point(hi);
+        let high_point = self.engine.at_speed(hi);
         if hi <= lo || surplus(&high_point) < 0.0 {
             return None;
         }
         let (mut a, mut b) = (lo, hi);
         for _ in 0..60 {
             let mid = 0.5 * (a + b);
-            if surplus(&self.engine.speed_point(mid)) >= 0.0 {
+            if surplus(&self.engine.at_speed(mid)) >= 0.0 {
                 b = mid;
             } else {
                 a = mid;
             }
         }
-        Some(self.engine.speed_point(b))
+        Some(self.engine.at_speed(b))
     }
 
     /// The engine operating point serving clutch torque for wheel force
@@ -137,7 +142,7 @@ impl Conventional {
         speed_mps: f64,
         r_w: f64,
         floor: bool,
-    ) -> Option<(SpeedPoint, f64, f64)> {
+    ) -> Option<(E::AtSpeed<'_>, f64, f64)> {
         let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
         if gear > 0 {
             let min = if floor {
@@ -153,7 +158,7 @@ impl Conventional {
         let point = if gear == 0 {
             self.launch_point(clutch_nm, accessory_w, lock)?
         } else {
-            self.engine.speed_point(lock)
+            self.engine.at_speed(lock)
         };
         Some((point, clutch_nm, lock))
     }
@@ -170,15 +175,15 @@ impl Conventional {
         r_w: f64,
         floor: bool,
     ) -> Option<EngineStep> {
-        let mut best: Option<(f64, usize, SpeedPoint, f64, f64)> = None;
+        let mut best: Option<(f64, usize, E::AtSpeed<'_>, f64, f64)> = None;
         for gear in gears {
             let Some((point, clutch_nm, lock)) =
                 self.gear_point(gear, force_n, accessory_w, speed_mps, r_w, floor)
             else {
                 continue;
             };
-            let torque_nm = clutch_nm + accessory_w / point.speed_radps;
-            if torque_nm > point.max_torque_nm {
+            let torque_nm = clutch_nm + accessory_w / point.speed_radps();
+            if torque_nm > point.max_torque_nm() {
                 continue;
             }
             let fuel_w = point.fuel_power_w(torque_nm);
@@ -188,11 +193,11 @@ impl Conventional {
         }
         best.map(|(fuel_w, gear, point, clutch_nm, lock)| EngineStep {
             gear,
-            speed_radps: point.speed_radps,
-            torque_nm: clutch_nm + accessory_w / point.speed_radps,
+            speed_radps: point.speed_radps(),
+            torque_nm: clutch_nm + accessory_w / point.speed_radps(),
             fuel_w,
             clutch_torque_nm: clutch_nm,
-            slip_w: clutch_nm * (point.speed_radps - lock),
+            slip_w: clutch_nm * (point.speed_radps() - lock),
             deficit_w: 0.0,
             accessory_w,
         })
@@ -201,18 +206,18 @@ impl Conventional {
     /// The engine at full load in `gear` at road speed `speed_mps` (first
     /// gear slipping at ω_launch below it), or `None` outside idle..redline.
     #[inline]
-    fn full_load(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<FullLoad> {
+    fn full_load(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<FullLoad<E::AtSpeed<'_>>> {
         let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
         let speed = if gear == 0 {
             lock.max(self.launch_speed_radps)
         } else {
             lock
         };
-        let point = self.engine.speed_point(speed);
-        (point.max_torque_nm > 0.0).then(|| FullLoad {
+        let point = self.engine.at_speed(speed);
+        (point.max_torque_nm() > 0.0).then(|| FullLoad {
             lock,
             point,
-            clutch_nm: point.max_torque_nm - self.accessory_w / speed,
+            clutch_nm: point.max_torque_nm() - self.accessory_w / speed,
         })
     }
 
@@ -233,15 +238,15 @@ impl Conventional {
             else {
                 continue;
             };
-            let speed = point.speed_radps;
+            let speed = point.speed_radps();
             let wheel_w = clutch_nm * lock * self.gearbox.efficiency();
             if wheel_w > best_wheel_w {
                 best_wheel_w = wheel_w;
                 best = EngineStep {
                     gear,
                     speed_radps: speed,
-                    torque_nm: point.max_torque_nm,
-                    fuel_w: point.fuel_power_w(point.max_torque_nm),
+                    torque_nm: point.max_torque_nm(),
+                    fuel_w: point.fuel_power_w(point.max_torque_nm()),
                     clutch_torque_nm: clutch_nm,
                     slip_w: clutch_nm * (speed - lock),
                     deficit_w: (demand_w - wheel_w).max(0.0),
@@ -253,7 +258,7 @@ impl Conventional {
     }
 
     /// Serves a propulsion step of wheel force `force_n` at `speed_mps`.
-    pub fn propulsion(&self, force_n: f64, speed_mps: f64, r_w: f64) -> EngineStep {
+    fn propulsion(&self, force_n: f64, speed_mps: f64, r_w: f64) -> EngineStep {
         let served = match self.control.shift {
             Shift::Economy => self.drive(
                 0..self.gearbox.gear_count(),
@@ -301,7 +306,7 @@ impl Conventional {
     /// Serves a braking step whose wheel power is `wheel_power_w` (≤ 0 in
     /// `midpoint`; a `backward` braking step may have P > 0, from which no
     /// accessory power can be recovered).
-    pub fn braking(&self, wheel_power_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
+    fn braking(&self, wheel_power_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
         if !self.control.idle_fuel {
             return EngineStep::default();
         }
@@ -334,7 +339,7 @@ impl Conventional {
     }
 
     /// Idling with accessories (or nothing without idle fuel).
-    pub fn standstill(&self) -> EngineStep {
+    fn standstill(&self) -> EngineStep {
         if self.control.idle_fuel {
             self.idle(self.accessory_w)
         } else {
@@ -357,7 +362,7 @@ impl Conventional {
 
     /// Serves one step given its kind and wheel force.
     #[inline]
-    pub fn serve(&self, kind: StepKind, step: &Step, force_n: f64, r_w: f64) -> EngineStep {
+    fn serve_engine(&self, kind: StepKind, step: &Step, force_n: f64, r_w: f64) -> EngineStep {
         match kind {
             StepKind::Propulsion => self.propulsion(force_n, step.speed_mps, r_w),
             StepKind::Braking => self.braking(force_n * step.speed_mps, step.speed_mps, r_w),
@@ -365,114 +370,113 @@ impl Conventional {
         }
     }
 
-    /// Runs a cycle at test mass `mass_kg`, calling `observe` on every step
-    /// (step, kind, wheel force in N, served; pass `|_, _, _, _| {}` for no trace).
-    pub fn run_cycle(
+    /// The common outcome of an engine step.
+    #[inline]
+    fn outcome(&self, kind: StepKind, demand: &WheelDemand, e: &EngineStep) -> StepOutcome {
+        let fuelled = e.fuel_w > 0.0;
+        let propulsion = kind == StepKind::Propulsion;
+        let wheel_w = if propulsion {
+            demand.power_w() - e.deficit_w
+        } else {
+            0.0
+        };
+        StepOutcome {
+            mode: if propulsion {
+                Mode::Engine
+            } else {
+                Mode::Standstill
+            },
+            gear: (propulsion || (fuelled && kind == StepKind::Braking)).then_some(e.gear),
+            engine_speed_radps: e.speed_radps,
+            engine_torque_nm: e.torque_nm,
+            fuel_w: e.fuel_w,
+            engine_shaft_w: e.shaft_w(),
+            wheel_w,
+            deficit_w: e.deficit_w,
+            losses: StepLosses {
+                driveline_w: wheel_w * (1.0 / self.gearbox.efficiency() - 1.0),
+                slip_w: e.slip_w,
+                accessory_w: if fuelled { e.accessory_w } else { 0.0 },
+                ..StepLosses::default()
+            },
+            battery_share: 1.0,
+            ..StepOutcome::default()
+        }
+    }
+}
+
+impl<E: Engine, T: Transmission> StepServer for &Conventional<E, T> {
+    #[inline]
+    fn serve(
+        &mut self,
+        step: &Step,
+        kind: StepKind,
+        demand: &WheelDemand,
+        _soc: f64,
+    ) -> StepOutcome {
+        let served = self.serve_engine(kind, step, demand.force_n, demand.wheel_radius_m);
+        self.outcome(kind, demand, &served)
+    }
+}
+
+impl<E: Engine, T: Transmission> Powertrain for Conventional<E, T> {
+    fn run_pass<O: FnMut(&StepRecord<'_>)>(
         &self,
         forces: &CycleForces,
-        mass_kg: f64,
-        r_w: f64,
-        mut observe: impl FnMut(&Step, StepKind, f64, &EngineStep),
-    ) -> ConventionalTotals {
-        let mut totals = ConventionalTotals::default();
-        for (step, kind, force_n) in forces.steps_at(mass_kg) {
-            let served = self.serve(kind, step, force_n, r_w);
-            totals.add(kind, step, &served, force_n, self.gearbox.efficiency());
-            observe(step, kind, force_n, &served);
+        pass: &Pass,
+        observe: O,
+    ) -> CycleTotals {
+        run_steps(&mut &*self, forces, pass, 0.0, observe)
+    }
+
+    fn masses(&self) -> PowertrainMasses {
+        PowertrainMasses {
+            engine_kg: Some(self.engine.mass_kg()),
+            transmission_kg: Some(self.gearbox.mass_kg()),
+            fuel_tank: true,
+            ..PowertrainMasses::default()
         }
-        totals
+    }
+
+    fn gear_count(&self) -> usize {
+        self.gearbox.gear_count()
+    }
+
+    fn has_engine(&self) -> bool {
+        true
+    }
+
+    fn storage(&self) -> Option<Storage> {
+        None
+    }
+
+    fn machines(&self) -> Vec<Machine<'_>> {
+        vec![Machine {
+            role: "engine",
+            map: Box::new(EngineMap(&self.engine)),
+        }]
+    }
+
+    fn trace_columns(&self) -> TraceColumns {
+        TraceColumns {
+            engine: true,
+            slip: true,
+            ..TraceColumns::default()
+        }
     }
 }
 
 /// The engine at full load in one gear.
-struct FullLoad {
+struct FullLoad<P> {
     /// Lock-up (gearbox input) speed, rad/s.
     lock: f64,
-    /// The engine's speed point (its speed may exceed `lock` while slipping).
-    point: SpeedPoint,
+    /// The engine at its speed (which may exceed `lock` while slipping).
+    point: P,
     /// Torque through the clutch after the accessory load, N·m.
     clutch_nm: f64,
 }
 
-/// Sums of a conventional car over one cycle (SI).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ConventionalTotals {
-    /// Fuel energy, J.
-    pub fuel_j: f64,
-    /// Fuelled engine shaft work incl. accessories and slip, J.
-    pub shaft_j: f64,
-    /// Propulsion work delivered to the wheels, J.
-    pub wheel_j: f64,
-    /// Driveline loss on propulsion, J.
-    pub driveline_loss_j: f64,
-    /// Clutch slip loss, J.
-    pub slip_j: f64,
-    /// Accessory energy supplied by the fuelled engine, J.
-    pub accessory_j: f64,
-    /// Trace misses.
-    pub misses: TraceMisses,
-    /// Time in each gear over propulsion steps, s.
-    pub gear_time_s: [f64; MAX_GEARS],
-}
-
-/// Steps at which the powertrain could not follow the trace.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TraceMisses {
-    /// Number of steps.
-    pub steps: usize,
-    /// Energy not delivered at the wheels, J.
-    pub energy_j: f64,
-    /// Largest power deficit at the wheels, W.
-    pub max_deficit_w: f64,
-}
-
-impl TraceMisses {
-    /// Adds the misses of another run.
-    pub fn merge(&mut self, other: &TraceMisses) {
-        self.steps += other.steps;
-        self.energy_j += other.energy_j;
-        self.max_deficit_w = self.max_deficit_w.max(other.max_deficit_w);
-    }
-
-    /// Records a step short of `deficit_w` for `dt_s`.
-    #[inline]
-    pub fn record(&mut self, deficit_w: f64, dt_s: f64) {
-        self.steps += 1;
-        self.energy_j += deficit_w * dt_s;
-        self.max_deficit_w = self.max_deficit_w.max(deficit_w);
-    }
-}
-
-impl ConventionalTotals {
-    #[inline]
-    fn add(
-        &mut self,
-        kind: StepKind,
-        step: &Step,
-        served: &EngineStep,
-        force_n: f64,
-        efficiency: f64,
-    ) {
-        let dt = step.dt_s;
-        self.fuel_j += served.fuel_w * dt;
-        self.shaft_j += served.shaft_w() * dt;
-        self.slip_j += served.slip_w * dt;
-        if served.fuel_w > 0.0 {
-            self.accessory_j += served.accessory_w * dt;
-        }
-        if kind == StepKind::Propulsion {
-            let delivered_w = force_n * step.speed_mps - served.deficit_w;
-            self.wheel_j += delivered_w * dt;
-            self.driveline_loss_j += delivered_w * (1.0 / efficiency - 1.0) * dt;
-            self.gear_time_s[served.gear] += dt;
-            if served.deficit_w > 0.0 {
-                self.misses.record(served.deficit_w, dt);
-            }
-        }
-    }
-}
-
-impl Traction for Conventional {
+impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// Best gear at full load ((T_max(ω_e) − P_acc/ω_e)·G·η/r_w, no floor);
     /// with `lowest` shift, the report's gear. First gear slips at ω_launch
     /// while its lock-up speed is below it.

@@ -14,13 +14,15 @@
 //! discharge at the bottom (a battery-limited step). Nothing here allocates
 //! or builds errors per step.
 
-use crate::components::battery::{Battery, BatteryStep, CellPack, PackElectrical};
-use crate::components::motor::{Motor, WillansMotor};
+use super::{
+    run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepOutcome,
+    StepRecord, StepServer, Storage, TraceColumns, Traction, WheelDemand,
+};
+use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
+use crate::components::motor::{Motor, MotorAtSpeed, MotorModel};
 use crate::components::transmission::{Gearbox, Transmission};
-use crate::components::CycleForces;
+use crate::components::{CycleForces, MotorMap};
 use crate::kinematics::{Step, StepKind};
-use crate::powertrain::TraceMisses;
-use crate::sim::performance::Traction;
 
 /// The electrical side shared by electrified powertrains (`[electrical]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,93 +35,35 @@ pub struct ElectricalSettings {
     pub charger_efficiency: f64,
 }
 
-/// The usable SOC window of a pack.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SocWindow {
-    /// Bottom of the window, fraction.
-    pub min: f64,
-    /// Top of the window, fraction.
-    pub max: f64,
-}
-
-impl SocWindow {
-    /// Terminal power `battery` can hold for `duration_s` within this window:
-    /// its discharge limit at the bottom, or its usable energy over the
-    /// duration, whichever is smaller, W.
-    pub fn sustained_power_w(&self, battery: &CellPack, duration_s: f64) -> f64 {
-        let usable_j = battery.nominal_energy_j() * (self.max - self.min);
-        battery
-            .max_discharge_power_w(self.min)
-            .min(usable_j / duration_s)
-    }
-}
-
-/// Motor, single reduction, battery pack.
+/// Motor, single reduction, battery pack, generic over the motor model `M`,
+/// the battery model `B` and the reduction `T`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Electric {
+pub struct Electric<M = MotorModel, B = BatteryModel, T = Gearbox> {
     /// The traction machine.
-    pub motor: WillansMotor,
+    pub motor: M,
     /// The single reduction (one gear).
-    pub reduction: Gearbox,
+    pub reduction: T,
     /// The pack.
-    pub battery: CellPack,
+    pub battery: B,
     /// Usable SOC window.
     pub window: SocWindow,
     /// Accessories, regeneration, charger.
     pub electrical: ElectricalSettings,
 }
 
-/// How the powertrain serves one step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ElectricStep {
-    /// Motor speed, rad/s.
-    pub motor_speed_radps: f64,
-    /// Motor shaft torque, N·m (< 0 generating).
-    pub motor_torque_nm: f64,
-    /// Motor electrical power, W (< 0 charging).
-    pub motor_electrical_w: f64,
-    /// The battery's step.
-    pub battery: BatteryStep,
-    /// Power dissipated in the friction brakes, W.
-    pub friction_w: f64,
-    /// Wheel power demanded but not delivered, W.
-    pub deficit_w: f64,
-    /// The step needed the machine above ω_max.
-    pub over_speed: bool,
-    /// The battery (power or SOC window) limited the step.
-    pub battery_limited: bool,
-    /// Delivered share of the battery power the step asked for (1 unless
-    /// battery-limited).
-    pub battery_share: f64,
-}
-
-impl ElectricStep {
-    /// Whether this step is a trace miss.
-    pub fn is_miss(&self) -> bool {
-        self.over_speed || self.deficit_w > 0.0
-    }
-}
-
-impl Electric {
+impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
     /// Serves one step from state of charge `soc`.
     #[inline]
-    pub fn serve(
+    fn serve_step(
         &self,
         kind: StepKind,
         step: &Step,
         force_n: f64,
         soc: f64,
         r_w: f64,
-    ) -> ElectricStep {
+    ) -> StepOutcome {
         let speed = self.reduction.input_speed_radps(0, step.speed_mps, r_w);
-        let state = self.battery.electrical_state(soc);
-        let (max_dis_w, max_chg_w) = self.battery.window_limits_with(
-            &state,
-            soc,
-            self.window.min,
-            self.window.max,
-            step.dt_s,
-        );
+        let pack = self.battery.pack_state(soc, self.window, step.dt_s);
         let over_speed = speed > self.motor.max_speed_radps();
         let wheel_w = force_n * step.speed_mps;
         let torque_nm = match kind {
@@ -132,17 +76,7 @@ impl Electric {
             }
             StepKind::Braking => 0.0,
         };
-        let mut served = self.electric_point(
-            speed,
-            torque_nm,
-            &BatteryLimits {
-                state,
-                max_discharge_w: max_dis_w,
-                max_charge_w: max_chg_w,
-            },
-            soc,
-            step.dt_s,
-        );
+        let mut served = self.electric_point(speed, torque_nm, &pack, soc, step.dt_s);
         served.over_speed = over_speed && kind != StepKind::Standstill;
         let delivered_w =
             self.reduction.wheel_force_n(0, served.motor_torque_nm, r_w) * step.speed_mps;
@@ -152,9 +86,19 @@ impl Electric {
                 served.deficit_w = (wheel_w - delivered_w).max(0.0)
             }
             StepKind::Propulsion => {}
-            StepKind::Braking => served.friction_w = (delivered_w - wheel_w).max(0.0),
+            StepKind::Braking => served.losses.friction_w = (delivered_w - wheel_w).max(0.0),
             StepKind::Standstill => {}
         }
+        served.mode = match kind {
+            StepKind::Propulsion => Mode::Electric,
+            StepKind::Braking if served.motor_torque_nm < 0.0 => Mode::Regen,
+            _ => Mode::Standstill,
+        };
+        served.wheel_w = delivered_w;
+        served.losses.driveline_w = served.motor_torque_nm * served.motor_speed_radps - delivered_w;
+        served.losses.motor_w =
+            served.motor_electrical_w - served.motor_torque_nm * served.motor_speed_radps;
+        served.losses.accessory_w = self.electrical.accessory_w;
         served
     }
 
@@ -165,16 +109,16 @@ impl Electric {
         &self,
         speed: f64,
         torque_nm: f64,
-        limits: &BatteryLimits,
+        pack: &PackState,
         soc: f64,
         dt_s: f64,
-    ) -> ElectricStep {
-        let (max_dis_w, max_chg_w) = (limits.max_discharge_w, limits.max_charge_w);
+    ) -> StepOutcome {
+        let (max_dis_w, max_chg_w) = (pack.max_discharge_w, pack.max_charge_w);
         let acc_w = self.electrical.accessory_w;
         let (mut torque, mut motor_w) = (0.0, 0.0);
         if speed > 0.0 && speed <= self.motor.max_speed_radps() {
-            let line = self.motor.speed_line(speed);
-            torque = torque_nm.clamp(-line.max_torque_nm, line.max_torque_nm);
+            let line = self.motor.at_speed(speed);
+            torque = torque_nm.clamp(-line.max_torque_nm(), line.max_torque_nm());
             motor_w = line.electrical_power_w(torque);
             if motor_w + acc_w > max_dis_w {
                 torque = line
@@ -192,8 +136,10 @@ impl Electric {
         }
         let asked_w = motor_w + acc_w;
         let terminal_w = asked_w.min(max_dis_w).max(-max_chg_w);
-        let battery = self.battery.step_with(&limits.state, soc, terminal_w, dt_s);
-        ElectricStep {
+        let battery = self
+            .battery
+            .step_with(&pack.electrical, soc, terminal_w, dt_s);
+        StepOutcome {
             motor_speed_radps: speed,
             motor_torque_nm: torque,
             motor_electrical_w: motor_w,
@@ -204,106 +150,76 @@ impl Electric {
                 1.0
             },
             battery,
-            ..ElectricStep::default()
+            ..StepOutcome::default()
         }
     }
+}
 
-    /// Runs one pass of a cycle from `soc_start`, calling `observe` on every step.
-    pub fn run_cycle(
+impl<M: Motor, B: Battery, T: Transmission> StepServer for &Electric<M, B, T> {
+    #[inline]
+    fn serve(
+        &mut self,
+        step: &Step,
+        kind: StepKind,
+        demand: &WheelDemand,
+        soc: f64,
+    ) -> StepOutcome {
+        self.serve_step(kind, step, demand.force_n, soc, demand.wheel_radius_m)
+    }
+}
+
+impl<M: Motor, B: Battery, T: Transmission> Powertrain for Electric<M, B, T> {
+    fn run_pass<O: FnMut(&StepRecord<'_>)>(
         &self,
         forces: &CycleForces,
-        mass_kg: f64,
-        r_w: f64,
-        soc_start: f64,
-        mut observe: impl FnMut(&Step, StepKind, f64, &ElectricStep),
-    ) -> ElectricTotals {
-        let mut totals = ElectricTotals {
-            soc_end: soc_start,
-            ..ElectricTotals::default()
-        };
-        for (step, kind, force_n) in forces.steps_at(mass_kg) {
-            let served = self.serve(kind, step, force_n, totals.soc_end, r_w);
-            totals.add(step, &served);
-            observe(step, kind, force_n, &served);
-        }
-        totals
+        pass: &Pass,
+        observe: O,
+    ) -> CycleTotals {
+        run_steps(&mut &*self, forces, pass, 0.0, observe)
     }
 
-    /// Range from the top of the SOC window repeating the cycle until the
-    /// SOC reaches the bottom or the battery cannot deliver the demand
-    /// (interpolated within the last step), m; infinite when a pass does not
-    /// lower the SOC. Gives up after `max_passes`.
-    pub fn range_m(&self, forces: &CycleForces, mass_kg: f64, r_w: f64, max_passes: usize) -> f64 {
-        let (mut soc, mut distance_m) = (self.window.max, 0.0);
-        for _ in 0..max_passes {
-            let soc_at_start = soc;
-            for (step, kind, force_n) in forces.steps_at(mass_kg) {
-                let served = self.serve(kind, step, force_n, soc, r_w);
-                if served.battery_limited && served.battery.terminal_power_w >= 0.0 {
-                    return distance_m + served.battery_share * step.speed_mps * step.dt_s;
-                }
-                distance_m += step.speed_mps * step.dt_s;
-                soc = served.battery.soc_after;
-            }
-            if soc >= soc_at_start {
-                // A pass that does not deplete the pack (downhill, or regen
-                // exceeding use) can be repeated without end.
-                return f64::INFINITY;
-            }
+    fn masses(&self) -> PowertrainMasses {
+        PowertrainMasses {
+            motor_kg: Some(self.motor.mass_kg()),
+            transmission_kg: Some(self.reduction.mass_kg()),
+            battery_kg: Some(self.battery.mass_kg()),
+            ..PowertrainMasses::default()
         }
-        distance_m
     }
-}
 
-/// The battery at the start of a step: its state and window limits.
-struct BatteryLimits {
-    state: PackElectrical,
-    max_discharge_w: f64,
-    max_charge_w: f64,
-}
+    fn gear_count(&self) -> usize {
+        1
+    }
 
-/// Sums of an electric powertrain over one cycle (SI).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ElectricTotals {
-    /// Net chemical energy drawn from the cells (V_oc·I·Δt), J.
-    pub chemical_j: f64,
-    /// Net terminal energy, J.
-    pub terminal_j: f64,
-    /// Resistive loss in the pack, J.
-    pub battery_loss_j: f64,
-    /// Energy dissipated in the friction brakes, J.
-    pub friction_j: f64,
-    /// Motor electrical energy (net), J.
-    pub motor_electrical_j: f64,
-    /// SOC at the end, fraction.
-    pub soc_end: f64,
-    /// Trace misses (all causes).
-    pub misses: TraceMisses,
-    /// Steps needing the machine above ω_max.
-    pub over_speed_steps: usize,
-    /// Steps the battery limited.
-    pub battery_limited_steps: usize,
-}
+    fn has_engine(&self) -> bool {
+        false
+    }
 
-impl ElectricTotals {
-    #[inline]
-    fn add(&mut self, step: &Step, served: &ElectricStep) {
-        let dt = step.dt_s;
-        self.chemical_j += served.battery.chemical_power_w * dt;
-        self.terminal_j += served.battery.terminal_power_w * dt;
-        self.battery_loss_j += served.battery.loss_w * dt;
-        self.friction_j += served.friction_w * dt;
-        self.motor_electrical_j += served.motor_electrical_w * dt;
-        self.soc_end = served.battery.soc_after;
-        if served.is_miss() {
-            self.misses.record(served.deficit_w, dt);
+    fn storage(&self) -> Option<Storage> {
+        Some(Storage {
+            window: self.window,
+            charger_efficiency: self.electrical.charger_efficiency,
+            nominal_energy_j: self.battery.nominal_energy_j(),
+        })
+    }
+
+    fn machines(&self) -> Vec<Machine<'_>> {
+        vec![Machine {
+            role: "motor",
+            map: Box::new(MotorMap(&self.motor)),
+        }]
+    }
+
+    fn trace_columns(&self) -> TraceColumns {
+        TraceColumns {
+            motor: true,
+            battery: true,
+            ..TraceColumns::default()
         }
-        self.over_speed_steps += usize::from(served.over_speed);
-        self.battery_limited_steps += usize::from(served.battery_limited);
     }
 }
 
-impl Traction for Electric {
+impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     /// Motor envelope within the battery's discharge limit at the top of the
     /// window (after the accessory load), through the reduction.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
@@ -324,20 +240,20 @@ impl Traction for Electric {
     }
 }
 
-impl Electric {
+impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
     /// Full-load tractive force with at most `electrical_w` for the motor, N.
     fn force_within_power(&self, speed_mps: f64, r_w: f64, electrical_w: f64) -> f64 {
         let speed = self.reduction.input_speed_radps(0, speed_mps, r_w);
         if speed > self.motor.max_speed_radps() || electrical_w <= 0.0 {
             return 0.0;
         }
-        let line = self.motor.speed_line(speed);
+        let line = self.motor.at_speed(speed);
         // At standstill any positive power allows the full envelope torque.
         let torque = if speed > 0.0 {
-            line.max_torque_nm
+            line.max_torque_nm()
                 .min(line.torque_for_power_nm(electrical_w))
         } else {
-            line.max_torque_nm
+            line.max_torque_nm()
         };
         self.reduction.wheel_force_n(0, torque.max(0.0), r_w)
     }

@@ -1,26 +1,577 @@
 //! Powertrains: how a vehicle turns fuel and electricity into wheel work.
-//! One file per architecture; the [`Powertrain`] enum dispatches statically.
+//!
+//! Every architecture implements [`Powertrain`]: it serves the steps of a
+//! cycle pass through one runner ([`run_steps`]) into one outcome type
+//! ([`StepOutcome`]) and one totals type ([`CycleTotals`]); it gives its
+//! full-load [`Traction`] for the performance tests, its mass contributions,
+//! its machines for maps and, when it has a pack, its storage and (for a
+//! hybrid) the data of the charge-depleting/charge-sustaining procedure. The
+//! test procedures in `sim` are generic over this trait, so a new
+//! architecture is one file here.
+//!
+//! Shipped architectures: [`Conventional`] (engine, clutch, stepped gearbox),
+//! [`Electric`] (motor, single reduction, pack) and [`Parallel`] (P2 hybrid),
+//! generic over their component models; [`AnyPowertrain`] is the closed set a
+//! vehicle file can name, dispatched statically once per pass.
 
 pub mod control;
 pub mod conventional;
 pub mod electric;
 pub mod parallel;
+mod runner;
 
-pub use conventional::{
-    Conventional, ConventionalControl, ConventionalTotals, EngineStep, TraceMisses,
-};
-pub use electric::{Electric, ElectricStep, ElectricTotals, ElectricalSettings, SocWindow};
+pub use conventional::{Conventional, ConventionalControl};
+pub use electric::{Electric, ElectricalSettings};
+pub use parallel::Parallel;
+pub use runner::{run_steps, StepRecord};
 
-/// The powertrain of a vehicle.
+use serde::{Deserialize, Serialize};
+
+use crate::components::battery::{BatteryStep, SocWindow};
+use crate::components::transmission::MAX_GEARS;
+use crate::components::{CycleForces, Mappable};
+use crate::kinematics::{Step, StepKind};
+use control::{Minimiser, Strategy};
+
+/// What a powertrain can put to the road at full load.
+pub trait Traction {
+    /// Best full-load tractive force at road speed `speed_mps` on wheels of
+    /// radius `wheel_radius_m`, N (accessory load already subtracted).
+    fn max_tractive_force_n(&self, speed_mps: f64, wheel_radius_m: f64) -> f64;
+
+    /// Tractive force the powertrain can hold for `duration_s` at
+    /// `speed_mps`, N (default: the full-load force).
+    fn sustained_tractive_force_n(
+        &self,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+        duration_s: f64,
+    ) -> f64 {
+        let _ = duration_s;
+        self.max_tractive_force_n(speed_mps, wheel_radius_m)
+    }
+
+    /// Highest road speed any machine speed limit allows, m/s.
+    fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64;
+}
+
+/// A step's demand at the wheels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelDemand {
+    /// Wheel force, N (> 0 driving).
+    pub force_n: f64,
+    /// Evaluation speed v̄, m/s.
+    pub speed_mps: f64,
+    /// Wheel radius, m.
+    pub wheel_radius_m: f64,
+}
+
+impl WheelDemand {
+    /// Wheel power F·v̄, W.
+    #[inline]
+    pub fn power_w(&self) -> f64 {
+        self.force_n * self.speed_mps
+    }
+}
+
+/// Serves the steps of one pass in order, carrying whatever state the
+/// powertrain needs between steps (controller memory; the SOC is the
+/// runner's and comes in with every step).
+pub trait StepServer {
+    /// Serves one step of kind `kind` with demand `demand`, the battery at
+    /// `soc` at its start (ignored without a pack).
+    fn serve(&mut self, step: &Step, kind: StepKind, demand: &WheelDemand, soc: f64)
+        -> StepOutcome;
+}
+
+/// How a step is served.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// The engine alone drives (a conventional car).
+    Engine,
+    /// Motor only, engine off.
+    Electric,
+    /// Engine and motor share the torque.
+    Hybrid,
+    /// Braking: regeneration and friction.
+    Regen,
+    /// At rest, or braking on friction alone.
+    #[default]
+    Standstill,
+}
+
+impl Mode {
+    /// The mode's name in traces.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Engine => "engine",
+            Mode::Electric => "electric",
+            Mode::Hybrid => "hybrid",
+            Mode::Regen => "regen",
+            Mode::Standstill => "standstill",
+        }
+    }
+}
+
+/// Losses of one step, W.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepLosses {
+    /// Driveline (gearbox, final drive), W.
+    pub driveline_w: f64,
+    /// Clutch slip, W.
+    pub slip_w: f64,
+    /// Friction brakes, W.
+    pub friction_w: f64,
+    /// Electric machine (electrical minus mechanical), W.
+    pub motor_w: f64,
+    /// Accessories supplied (mechanical by a fuelled engine, or electrical), W.
+    pub accessory_w: f64,
+}
+
+/// The outcome of one step, common to every powertrain: power flows,
+/// losses by kind, the trace-miss deficit and the operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepOutcome {
+    /// How the step was served.
+    pub mode: Mode,
+    /// Gear index (0 = first) when a machine drives through the gearbox.
+    pub gear: Option<usize>,
+    /// Engine speed, rad/s (0 when off).
+    pub engine_speed_radps: f64,
+    /// Engine brake torque (incl. mechanical accessories), N·m.
+    pub engine_torque_nm: f64,
+    /// Fuel power, W.
+    pub fuel_w: f64,
+    /// Fuelled engine shaft power incl. accessories and slip, W.
+    pub engine_shaft_w: f64,
+    /// Whether the engine runs and is fuelled in this step (for starts).
+    pub engine_on: bool,
+    /// Motor speed, rad/s.
+    pub motor_speed_radps: f64,
+    /// Motor shaft torque, N·m (< 0 generating).
+    pub motor_torque_nm: f64,
+    /// Motor electrical power, W (< 0 charging).
+    pub motor_electrical_w: f64,
+    /// The battery's step (zero without a pack).
+    pub battery: BatteryStep,
+    /// The battery (power or SOC window) limited the step.
+    pub battery_limited: bool,
+    /// Delivered share of the battery power asked for (1 unless limited).
+    pub battery_share: f64,
+    /// Wheel power the powertrain delivered (> 0) or absorbed (< 0), W.
+    pub wheel_w: f64,
+    /// Wheel power demanded but not delivered (trace miss), W.
+    pub deficit_w: f64,
+    /// The step needed a machine above its speed limit (trace miss; the
+    /// cycle is not drivable).
+    pub over_speed: bool,
+    /// Losses by kind.
+    pub losses: StepLosses,
+    /// The energy management's equivalence factor (0 when not applicable).
+    pub equivalence_factor: f64,
+}
+
+impl StepOutcome {
+    /// Whether this step is a trace miss.
+    #[inline]
+    pub fn is_miss(&self) -> bool {
+        self.over_speed || self.deficit_w > 0.0
+    }
+}
+
+/// How a pass is controlled (hybrids; other powertrains ignore it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Control {
+    /// The powertrain's own default (a hybrid: charge sustaining at its
+    /// configured equivalence factor).
+    Default,
+    /// Charge depleting: electric whenever possible.
+    ChargeDepleting,
+    /// Charge sustaining with base equivalence factor `factor`.
+    ChargeSustaining {
+        /// Base equivalence factor s₀ (fuel W per chemical W).
+        factor: f64,
+        /// How ECMS searches the split.
+        minimiser: Minimiser,
+    },
+}
+
+/// When a pass ends before the cycle does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stop {
+    /// Run the whole cycle.
+    Never,
+    /// Stop where the SOC falls to this value, interpolated within the step
+    /// (a charge-depleting run).
+    AtSoc(f64),
+    /// Stop at the first step the battery cannot deliver (a range test), the
+    /// step counted by its delivered share.
+    BatteryExhausted,
+}
+
+/// How one pass of a cycle is run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pass {
+    /// Test mass, kg.
+    pub mass_kg: f64,
+    /// Wheel radius, m.
+    pub wheel_radius_m: f64,
+    /// SOC at the start (ignored without a pack).
+    pub soc_start: f64,
+    /// Whether the engine was running before the first step.
+    pub engine_on: bool,
+    /// When to stop early.
+    pub stop: Stop,
+    /// The energy management.
+    pub control: Control,
+}
+
+/// Steps at which the powertrain could not follow the trace.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TraceMisses {
+    /// Number of steps.
+    pub steps: usize,
+    /// Energy not delivered at the wheels, J.
+    pub energy_j: f64,
+    /// Largest power deficit at the wheels, W.
+    pub max_deficit_w: f64,
+}
+
+impl TraceMisses {
+    /// Adds the misses of another run.
+    pub fn merge(&mut self, other: &TraceMisses) {
+        self.steps += other.steps;
+        self.energy_j += other.energy_j;
+        self.max_deficit_w = self.max_deficit_w.max(other.max_deficit_w);
+    }
+
+    /// Records a step short of `deficit_w` for `dt_s`.
+    #[inline]
+    pub fn record(&mut self, deficit_w: f64, dt_s: f64) {
+        self.steps += 1;
+        self.energy_j += deficit_w * dt_s;
+        self.max_deficit_w = self.max_deficit_w.max(deficit_w);
+    }
+}
+
+/// Sums of one pass (SI), for every powertrain.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CycleTotals {
+    /// Distance driven, m.
+    pub distance_m: f64,
+    /// Fuel energy incl. start penalties, J.
+    pub fuel_j: f64,
+    /// Fuelled engine shaft work incl. accessories and slip, J.
+    pub shaft_j: f64,
+    /// Net chemical energy drawn from the cells, J.
+    pub chemical_j: f64,
+    /// Net battery terminal energy, J.
+    pub terminal_j: f64,
+    /// Net wheel work by the powertrain (propulsion delivered, regeneration
+    /// < 0), J.
+    pub wheel_j: f64,
+    /// Friction-brake energy, J.
+    pub friction_j: f64,
+    /// Driveline loss, J.
+    pub driveline_loss_j: f64,
+    /// Clutch slip loss, J.
+    pub slip_j: f64,
+    /// Electric-machine loss, J.
+    pub motor_loss_j: f64,
+    /// Motor electrical energy (net), J.
+    pub motor_electrical_j: f64,
+    /// Battery resistive loss, J.
+    pub battery_loss_j: f64,
+    /// Accessory energy supplied, J.
+    pub accessory_j: f64,
+    /// SOC at the end.
+    pub soc_end: f64,
+    /// Engine starts.
+    pub engine_starts: usize,
+    /// Distance driven electrically before the first engine start or
+    /// propulsion deficit, m (`None`: never).
+    pub electric_until_m: Option<f64>,
+    /// Trace misses.
+    pub misses: TraceMisses,
+    /// Steps needing a machine above its speed limit.
+    pub over_speed_steps: usize,
+    /// Steps the battery limited.
+    pub battery_limited_steps: usize,
+    /// Time in each gear over propulsion steps, s.
+    pub gear_time_s: [f64; MAX_GEARS],
+    /// Whether a [`Stop`] ended the pass early.
+    pub stopped: bool,
+    /// Whether the engine was on after the last step.
+    pub engine_on_at_end: bool,
+}
+
+impl CycleTotals {
+    /// Fuel energy in the engine's losses: fuel − shaft work, J.
+    pub fn engine_loss_j(&self) -> f64 {
+        self.fuel_j - self.shaft_j
+    }
+}
+
+/// Masses a powertrain adds to the glider, kg (`None`: no such component).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PowertrainMasses {
+    /// Engine.
+    pub engine_kg: Option<f64>,
+    /// Transmission.
+    pub transmission_kg: Option<f64>,
+    /// Traction motor(s) with inverter.
+    pub motor_kg: Option<f64>,
+    /// Battery pack.
+    pub battery_kg: Option<f64>,
+    /// Whether the powertrain carries a fuel tank.
+    pub fuel_tank: bool,
+}
+
+/// A pack's place in the test procedures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Storage {
+    /// Usable SOC window.
+    pub window: SocWindow,
+    /// Wall-to-battery charger efficiency.
+    pub charger_efficiency: f64,
+    /// Nominal energy, J.
+    pub nominal_energy_j: f64,
+}
+
+/// How the charge-sustaining result is balanced: the knob that retains more
+/// charge as it grows (MODEL.md §14).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CsKnob {
+    /// ECMS: the base equivalence factor itself, from the SOC target.
+    EquivalenceFactor,
+    /// A rule-based strategy: how far below the target the run starts
+    /// (less charge left to deplete), at the base factor.
+    StartBelowTarget,
+}
+
+/// What the charge-depleting/charge-sustaining procedure needs of a hybrid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HybridSetup {
+    /// Charged from the grid: run the charge-depleting test.
+    pub plug_in: bool,
+    /// Charge-sustaining SOC target, fraction.
+    pub cs_soc_target: f64,
+    /// The balancing knob.
+    pub knob: CsKnob,
+    /// Base equivalence factor s₀.
+    pub base_factor: f64,
+    /// First knob step of the balancing search.
+    pub knob_step: f64,
+}
+
+impl HybridSetup {
+    /// The knob's starting value.
+    pub fn knob_start(&self) -> f64 {
+        match self.knob {
+            CsKnob::EquivalenceFactor => self.base_factor,
+            CsKnob::StartBelowTarget => 0.0,
+        }
+    }
+
+    /// The SOC start and control of a charge-sustaining pass at knob `x`,
+    /// within `window`.
+    pub fn cs_start(&self, x: f64, window: SocWindow, minimiser: Minimiser) -> (f64, Control) {
+        let (factor, soc) = match self.knob {
+            CsKnob::EquivalenceFactor => (x, self.cs_soc_target),
+            CsKnob::StartBelowTarget => (
+                self.base_factor,
+                (self.cs_soc_target - x).clamp(window.min, window.max),
+            ),
+        };
+        (soc, Control::ChargeSustaining { factor, minimiser })
+    }
+}
+
+/// Which trace columns a powertrain fills.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TraceColumns {
+    /// Gear and engine columns.
+    pub engine: bool,
+    /// Clutch slip.
+    pub slip: bool,
+    /// Motor columns and friction brakes.
+    pub motor: bool,
+    /// Battery columns.
+    pub battery: bool,
+    /// Hybrid mode and equivalence factor.
+    pub hybrid: bool,
+}
+
+/// One machine of a powertrain, for maps.
+pub struct Machine<'a> {
+    /// `engine` or `motor`.
+    pub role: &'static str,
+    /// The machine.
+    pub map: Box<dyn Mappable + 'a>,
+}
+
+/// A powertrain: the interface the test procedures, performance tests,
+/// traces and maps use for every architecture.
+pub trait Powertrain: Traction {
+    /// Runs one pass of a cycle (`forces` at `pass.mass_kg`) through
+    /// [`run_steps`] with this powertrain's step server, calling `observe`
+    /// on every step.
+    fn run_pass<O: FnMut(&StepRecord<'_>)>(
+        &self,
+        forces: &CycleForces,
+        pass: &Pass,
+        observe: O,
+    ) -> CycleTotals;
+
+    /// Masses added to the glider.
+    fn masses(&self) -> PowertrainMasses;
+
+    /// Gears of its gearbox (1 for a single reduction).
+    fn gear_count(&self) -> usize;
+
+    /// Whether it burns fuel.
+    fn has_engine(&self) -> bool;
+
+    /// Its pack, if it has one.
+    fn storage(&self) -> Option<Storage>;
+
+    /// The charge-depleting/sustaining procedure data, for a hybrid.
+    fn hybrid(&self) -> Option<HybridSetup> {
+        None
+    }
+
+    /// Its machines, for efficiency maps.
+    fn machines(&self) -> Vec<Machine<'_>>;
+
+    /// The trace columns it fills.
+    fn trace_columns(&self) -> TraceColumns;
+}
+
+/// The powertrain kinds a vehicle file can name (`[powertrain] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PowertrainKind {
+    /// Engine, clutch, stepped gearbox.
+    Conventional,
+    /// Motor, single reduction, battery.
+    Electric,
+    /// Parallel P2 hybrid.
+    Parallel,
+}
+
+impl PowertrainKind {
+    /// The kind's name in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PowertrainKind::Conventional => "conventional",
+            PowertrainKind::Electric => "electric",
+            PowertrainKind::Parallel => "parallel",
+        }
+    }
+}
+
+/// The powertrains a vehicle file can describe, with their component
+/// models; dispatched once per pass or query.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
-pub enum Powertrain {
-    /// No powertrain: a glider for the "at the wheels" analysis.
-    Glider,
+pub enum AnyPowertrain {
     /// Engine, clutch and stepped gearbox.
     Conventional(Box<Conventional>),
     /// Motor, single reduction and battery.
     Electric(Box<Electric>),
     /// Engine, clutch, motor, stepped gearbox and battery (P2).
-    Parallel(Box<parallel::Parallel>),
+    Parallel(Box<Parallel>),
+}
+
+/// Calls `$body` with `$pt` bound to the concrete powertrain.
+macro_rules! dispatch {
+    ($self:expr, $pt:ident => $body:expr) => {
+        match $self {
+            AnyPowertrain::Conventional($pt) => $body,
+            AnyPowertrain::Electric($pt) => $body,
+            AnyPowertrain::Parallel($pt) => $body,
+        }
+    };
+}
+
+impl AnyPowertrain {
+    /// The kind.
+    pub fn kind(&self) -> PowertrainKind {
+        match self {
+            AnyPowertrain::Conventional(_) => PowertrainKind::Conventional,
+            AnyPowertrain::Electric(_) => PowertrainKind::Electric,
+            AnyPowertrain::Parallel(_) => PowertrainKind::Parallel,
+        }
+    }
+
+    /// Overrides a hybrid's charge-sustaining strategy; `false` when the
+    /// powertrain has none.
+    pub fn set_strategy(&mut self, strategy: Strategy) -> bool {
+        match self {
+            AnyPowertrain::Parallel(p) => {
+                p.control.strategy = strategy;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+impl Traction for AnyPowertrain {
+    fn max_tractive_force_n(&self, speed_mps: f64, wheel_radius_m: f64) -> f64 {
+        dispatch!(self, pt => pt.max_tractive_force_n(speed_mps, wheel_radius_m))
+    }
+
+    fn sustained_tractive_force_n(
+        &self,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+        duration_s: f64,
+    ) -> f64 {
+        dispatch!(self, pt => pt.sustained_tractive_force_n(speed_mps, wheel_radius_m, duration_s))
+    }
+
+    fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64 {
+        dispatch!(self, pt => pt.speed_limit_mps(wheel_radius_m))
+    }
+}
+
+impl Powertrain for AnyPowertrain {
+    fn run_pass<O: FnMut(&StepRecord<'_>)>(
+        &self,
+        forces: &CycleForces,
+        pass: &Pass,
+        observe: O,
+    ) -> CycleTotals {
+        dispatch!(self, pt => pt.run_pass(forces, pass, observe))
+    }
+
+    fn masses(&self) -> PowertrainMasses {
+        dispatch!(self, pt => pt.masses())
+    }
+
+    fn gear_count(&self) -> usize {
+        dispatch!(self, pt => pt.gear_count())
+    }
+
+    fn has_engine(&self) -> bool {
+        dispatch!(self, pt => pt.has_engine())
+    }
+
+    fn storage(&self) -> Option<Storage> {
+        dispatch!(self, pt => pt.storage())
+    }
+
+    fn hybrid(&self) -> Option<HybridSetup> {
+        dispatch!(self, pt => pt.hybrid())
+    }
+
+    fn machines(&self) -> Vec<Machine<'_>> {
+        dispatch!(self, pt => pt.machines())
+    }
+
+    fn trace_columns(&self) -> TraceColumns {
+        dispatch!(self, pt => pt.trace_columns())
+    }
 }

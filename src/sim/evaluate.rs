@@ -1,23 +1,24 @@
-//! Whole-vehicle evaluation: performance (§9), cycle energy (§7, §13) with the
-//! 4-cycle weighting (§10) and the requirement checks (§15), as one report.
+//! Whole-vehicle evaluation: performance (§9) and the procedure's cycles
+//! (§7, §13, §14) with their weighting (§10), as one report, for any
+//! [`Powertrain`]: a hybrid (pack and engine) runs the CD/CS procedure, a
+//! powertrain with a pack the one-pass consumption and the range test, an
+//! engine alone one pass.
 
 use serde::Serialize;
 
-use crate::components::transmission::Transmission;
+use crate::components::battery::SocWindow;
 use crate::components::CycleForces;
 use crate::error::{Error, Result};
 use crate::kinematics::Scheme;
-use crate::metrics::{
-    mpg_from_l_per_100km, weighted_range, weighted_sum, RequirementCheck, RequirementValues,
-};
 use crate::powertrain::control::Minimiser;
-use crate::powertrain::parallel::Parallel;
-use crate::powertrain::{Conventional, Electric, Powertrain, TraceMisses};
-use crate::sim::hybrid::{HybridCycleReport, UfInputs};
+use crate::powertrain::{Control, Pass, Powertrain, Stop, Storage, TraceMisses};
+use crate::procedure::{weighted_range, weighted_sum, PreparedCycle};
+use crate::requirement::RequirementCheck;
+use crate::sim::hybrid::{self, HybridCycleReport, UfInputs};
 use crate::sim::performance::{self, Performance};
+use crate::sim::range;
 use crate::sim::wheels::WheelSums;
-use crate::sim::PreparedCycle;
-use crate::units::wh_per_km;
+use crate::units::{mpg_from_l_per_100km, wh_per_km};
 use crate::vehicle::{MassBreakdown, Vehicle};
 
 /// Cycle passes after which a range test gives up (a vehicle that gains charge).
@@ -181,172 +182,179 @@ pub struct VehicleReport {
     pub warnings: Vec<String>,
 }
 
-impl Vehicle {
-    /// Evaluates the vehicle over the 4-cycle prepared for its settings.
-    pub fn evaluate(&self) -> Result<VehicleReport> {
-        self.evaluate_on(&self.four_cycle()?)
-    }
+/// Evaluates performance and the vehicle's procedure, prepared for its
+/// scheme and step (requirements are checked by `metrics::evaluate`).
+pub fn evaluate<P: Powertrain>(vehicle: &Vehicle<P>) -> Result<VehicleReport> {
+    let sim = &vehicle.simulation;
+    evaluate_on(vehicle, &vehicle.procedure.prepare(sim.scheme, sim.dt_s)?)
+}
 
-    /// Evaluates performance and `cycles` (weighted and checked against the
-    /// requirements when every cycle carries a 4-cycle weight).
-    pub fn evaluate_on(&self, cycles: &[PreparedCycle]) -> Result<VehicleReport> {
-        if self.powertrain == Powertrain::Glider {
-            return Err(Error::invalid(
-                "engine",
-                "the vehicle has no [engine] or [motor] to simulate (`pevsize wheels` analyses a glider)",
-            ));
-        }
-        let performance = self.performance();
-        let reports: Vec<(String, CycleReport)> = cycles
-            .iter()
-            .map(|cycle| (cycle.name.clone(), self.cycle_report(cycle)))
-            .collect();
-        let weighted = (!reports.is_empty() && cycles.iter().all(|c| c.weight > 0.0))
-            .then(|| weighted_report(cycles, &reports));
-        let requirements = weighted
-            .as_ref()
-            .map(|w| self.check_requirements(w, &performance));
-        Ok(VehicleReport {
-            vehicle: self.name.clone(),
-            scheme: self.simulation.scheme,
-            mass_kg: self.mass,
-            performance,
-            cycles: reports,
-            weighted,
-            requirements,
-            warnings: self.warnings(),
-        })
-    }
+/// Evaluates performance and `cycles` (weighted when every cycle carries a
+/// weight). Requirement checks are left empty.
+pub fn evaluate_on<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    cycles: &[PreparedCycle],
+) -> Result<VehicleReport> {
+    let Some(powertrain) = &vehicle.powertrain else {
+        return Err(Error::invalid(
+            "engine",
+            "the vehicle has no [engine] or [motor] to simulate (`pevsize wheels` analyses a glider)",
+        ));
+    };
+    let performance = performance(vehicle, powertrain);
+    let reports: Vec<(String, CycleReport)> = cycles
+        .iter()
+        .map(|cycle| (cycle.name.clone(), cycle_report(vehicle, powertrain, cycle)))
+        .collect();
+    let weighted = (!reports.is_empty() && cycles.iter().all(|c| c.weight > 0.0))
+        .then(|| weighted_report(cycles, &reports));
+    Ok(VehicleReport {
+        vehicle: vehicle.name.clone(),
+        scheme: vehicle.simulation.scheme,
+        mass_kg: vehicle.mass,
+        performance,
+        cycles: reports,
+        weighted,
+        requirements: None,
+        warnings: vehicle.warnings(),
+    })
+}
 
-    /// Wide-open-throttle performance of the powertrain (zeros for a glider).
-    pub fn performance(&self) -> Performance {
-        let test = self.performance_test();
-        let mass = self.test_mass_kg();
-        match &self.powertrain {
-            Powertrain::Conventional(c) => {
-                performance::evaluate(c.as_ref(), &self.glider, mass, &test)
-            }
-            Powertrain::Electric(e) => performance::evaluate(e.as_ref(), &self.glider, mass, &test),
-            Powertrain::Parallel(p) => performance::evaluate(p.as_ref(), &self.glider, mass, &test),
-            Powertrain::Glider => Performance::default(),
-        }
-    }
+/// Wide-open-throttle performance of `powertrain` in `vehicle`.
+pub fn performance<P: Powertrain>(vehicle: &Vehicle<P>, powertrain: &P) -> Performance {
+    performance::evaluate(
+        powertrain,
+        &vehicle.glider,
+        vehicle.test_mass_kg(),
+        &vehicle.performance_test,
+    )
+}
 
-    fn cycle_report(&self, cycle: &PreparedCycle) -> CycleReport {
-        let forces = CycleForces::new(cycle.kinematics.clone(), &self.glider);
-        let mut report = self.powertrain_cycle(&forces);
-        let demand_j = WheelSums::of_cycle(&forces, self.test_mass_kg()).propulsion_j;
-        if demand_j > 0.0 {
-            report.trace_miss_energy_pct = 100.0 * report.trace_miss_energy_wh * 3600.0 / demand_j;
-        }
-        report
+fn cycle_report<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, cycle: &PreparedCycle) -> CycleReport {
+    let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
+    let mut report = if pt.hybrid().is_some() {
+        hybrid_cycle(vehicle, pt, &forces)
+    } else if pt.storage().is_some() {
+        electric_cycle(vehicle, pt, &forces)
+    } else {
+        conventional_cycle(vehicle, pt, &forces)
+    };
+    let demand_j = WheelSums::of_cycle(&forces, vehicle.test_mass_kg()).propulsion_j;
+    if demand_j > 0.0 {
+        report.trace_miss_energy_pct = 100.0 * report.trace_miss_energy_wh * 3600.0 / demand_j;
     }
+    report
+}
 
-    fn powertrain_cycle(&self, forces: &CycleForces) -> CycleReport {
-        match &self.powertrain {
-            Powertrain::Conventional(c) => self.conventional_cycle(c, forces),
-            Powertrain::Electric(e) => self.electric_cycle(e, forces),
-            Powertrain::Parallel(p) => self.hybrid_cycle(p, forces),
-            Powertrain::Glider => CycleReport::empty(forces.kinematics().distance_m()),
-        }
+/// The pass a cycle report or trace runs first: from the top of the pack's
+/// window (a hybrid: the CS target) with the powertrain's default control.
+pub fn default_pass<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P) -> Pass {
+    let soc_start = match (pt.hybrid(), pt.storage()) {
+        (Some(h), _) => h.cs_soc_target,
+        (None, Some(s)) => s.window.max,
+        (None, None) => 0.0,
+    };
+    Pass {
+        mass_kg: vehicle.test_mass_kg(),
+        wheel_radius_m: vehicle.glider.wheel_radius_m,
+        soc_start,
+        engine_on: false,
+        stop: Stop::Never,
+        control: Control::Default,
     }
+}
 
-    fn conventional_cycle(&self, conventional: &Conventional, forces: &CycleForces) -> CycleReport {
-        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
-        let t = conventional.run_cycle(forces, mass, r_w, |_, _, _, _| {});
-        let distance_m = forces.kinematics().distance_m();
-        let fuel = self.fuel.use_over(t.fuel_j, distance_m);
-        let propulsion_s: f64 = t.gear_time_s.iter().sum();
-        let gears = conventional.gearbox.gear_count();
-        CycleReport {
-            energy_wh_per_km: fuel.fuel_wh_per_km,
-            ghg_g_per_km: fuel.ghg_g_per_km,
-            range_km: fuel.range_km,
-            fuel: Some(FuelCycleReport {
-                fuel_kg: fuel.fuel_kg,
-                fuel_l: fuel.fuel_l,
-                fuel_wh_per_km: fuel.fuel_wh_per_km,
-                fuel_l_per_100km: fuel.fuel_l_per_100km,
-                mpg: fuel.mpg,
-                engine_mean_efficiency: t.shaft_j / t.fuel_j,
-                gear_share_pct: t.gear_time_s[..gears]
-                    .iter()
-                    .map(|s| 100.0 * s / propulsion_s)
-                    .collect(),
-                shaft_wh_per_km: wh_per_km(t.shaft_j, distance_m),
-            }),
-            ..CycleReport::empty(distance_m).with_misses(&t.misses, true)
-        }
+fn conventional_cycle<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    pt: &P,
+    forces: &CycleForces,
+) -> CycleReport {
+    let t = pt.run_pass(forces, &default_pass(vehicle, pt), |_| {});
+    let distance_m = forces.kinematics().distance_m();
+    let fuel = vehicle.fuel.use_over(t.fuel_j, distance_m);
+    let propulsion_s: f64 = t.gear_time_s.iter().sum();
+    let gears = pt.gear_count();
+    CycleReport {
+        energy_wh_per_km: fuel.fuel_wh_per_km,
+        ghg_g_per_km: fuel.ghg_g_per_km,
+        range_km: fuel.range_km,
+        fuel: Some(FuelCycleReport {
+            fuel_kg: fuel.fuel_kg,
+            fuel_l: fuel.fuel_l,
+            fuel_wh_per_km: fuel.fuel_wh_per_km,
+            fuel_l_per_100km: fuel.fuel_l_per_100km,
+            mpg: fuel.mpg,
+            engine_mean_efficiency: t.shaft_j / t.fuel_j,
+            gear_share_pct: t.gear_time_s[..gears]
+                .iter()
+                .map(|s| 100.0 * s / propulsion_s)
+                .collect(),
+            shaft_wh_per_km: wh_per_km(t.shaft_j, distance_m),
+        }),
+        ..CycleReport::empty(distance_m).with_misses(&t.misses, true)
     }
+}
 
-    fn electric_cycle(&self, electric: &Electric, forces: &CycleForces) -> CycleReport {
-        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
-        let soc_start = electric.window.max;
-        let t = electric.run_cycle(forces, mass, r_w, soc_start, |_, _, _, _| {});
-        let distance_m = forces.kinematics().distance_m();
-        let dc = wh_per_km(t.chemical_j, distance_m);
-        let ac = dc / electric.electrical.charger_efficiency;
-        CycleReport {
-            energy_wh_per_km: ac,
-            ghg_g_per_km: ac * self.grid_ghg_g_per_kwh / 1000.0,
-            range_km: electric.range_m(forces, mass, r_w, MAX_RANGE_PASSES) / 1000.0,
-            electric: Some(ElectricCycleReport {
-                electricity_dc_wh_per_km: dc,
-                electricity_ac_wh_per_km: ac,
-                soc_start,
-                soc_end: t.soc_end,
-                over_speed_steps: t.over_speed_steps,
-                battery_limited_steps: t.battery_limited_steps,
-            }),
-            ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0)
-        }
+fn electric_cycle<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    pt: &P,
+    forces: &CycleForces,
+) -> CycleReport {
+    let storage = pt.storage().unwrap_or(Storage {
+        window: SocWindow { min: 0.0, max: 1.0 },
+        charger_efficiency: 1.0,
+        nominal_energy_j: 0.0,
+    });
+    let pass = default_pass(vehicle, pt);
+    let t = pt.run_pass(forces, &pass, |_| {});
+    let distance_m = forces.kinematics().distance_m();
+    let dc = wh_per_km(t.chemical_j, distance_m);
+    let ac = dc / storage.charger_efficiency;
+    CycleReport {
+        energy_wh_per_km: ac,
+        ghg_g_per_km: ac * vehicle.grid_ghg_g_per_kwh / 1000.0,
+        range_km: range::range_m(pt, forces, &pass, MAX_RANGE_PASSES) / 1000.0,
+        electric: Some(ElectricCycleReport {
+            electricity_dc_wh_per_km: dc,
+            electricity_ac_wh_per_km: ac,
+            soc_start: pass.soc_start,
+            soc_end: t.soc_end,
+            over_speed_steps: t.over_speed_steps,
+            battery_limited_steps: t.battery_limited_steps,
+        }),
+        ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0)
     }
+}
 
-    fn hybrid_cycle(&self, hybrid: &Parallel, forces: &CycleForces) -> CycleReport {
-        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
-        let cd = if hybrid.hybrid.plug_in {
-            hybrid.cd_run(forces, mass, r_w)
-        } else {
-            Default::default()
-        };
-        let cs = hybrid.cs_run(forces, mass, r_w, Minimiser::FewCandidates);
-        let inputs = UfInputs {
-            charger_efficiency: hybrid.electrical.charger_efficiency,
-            fuel_ghg_g_per_kwh: self.fuel.wtw_ghg_g_per_kwh,
-            grid_ghg_g_per_kwh: self.grid_ghg_g_per_kwh,
-            fuel_j_per_l: self.fuel.lhv_mj_per_kg * 1e6 * self.fuel.density_kg_per_l,
-            tank_l: self.fuel.tank_l,
-        };
-        let report = HybridCycleReport::new(&cd, &cs, &inputs);
-        let mut misses = cd.misses;
-        misses.merge(&cs.first.misses);
-        CycleReport {
-            energy_wh_per_km: report.uf_total_wh_per_km,
-            ghg_g_per_km: report.uf_ghg_g_per_km,
-            range_km: report.total_range_km,
-            hybrid: Some(report),
-            ..CycleReport::empty(forces.kinematics().distance_m()).with_misses(&misses, true)
-        }
-    }
-
-    fn check_requirements(
-        &self,
-        weighted: &WeightedReport,
-        perf: &Performance,
-    ) -> Vec<(String, RequirementCheck)> {
-        let values = RequirementValues {
-            energy_wh_per_km: weighted.energy_wh_per_km,
-            ghg_g_per_km: weighted.ghg_g_per_km,
-            range_km: weighted.range_km,
-            top_speed_kph: perf.top_speed_kph,
-            accel_0_60_mph_s: perf.accel_0_60_mph_s,
-            sustained_grade_pct: perf.sustained_grade_gvwr_pct,
-        };
-        self.requirements
-            .check(&values)
-            .iter()
-            .map(|(name, check)| (name.to_string(), *check))
-            .collect()
+fn hybrid_cycle<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, forces: &CycleForces) -> CycleReport {
+    let (mass, r_w) = (vehicle.test_mass_kg(), vehicle.glider.wheel_radius_m);
+    let plug_in = pt.hybrid().is_some_and(|h| h.plug_in);
+    let cd = if plug_in {
+        hybrid::cd_run(pt, forces, mass, r_w)
+    } else {
+        Default::default()
+    };
+    let distance_m = forces.kinematics().distance_m();
+    let Some(cs) = hybrid::cs_run(pt, forces, mass, r_w, Minimiser::FewCandidates) else {
+        return CycleReport::empty(distance_m);
+    };
+    let fuel = &vehicle.fuel;
+    let inputs = UfInputs {
+        charger_efficiency: pt.storage().map_or(1.0, |s| s.charger_efficiency),
+        fuel_ghg_g_per_kwh: fuel.wtw_ghg_g_per_kwh,
+        grid_ghg_g_per_kwh: vehicle.grid_ghg_g_per_kwh,
+        fuel_j_per_l: fuel.lhv_mj_per_kg * 1e6 * fuel.density_kg_per_l,
+        tank_l: fuel.tank_l,
+    };
+    let report = HybridCycleReport::new(&cd, &cs, &inputs);
+    let mut misses = cd.misses;
+    misses.merge(&cs.first.misses);
+    CycleReport {
+        energy_wh_per_km: report.uf_total_wh_per_km,
+        ghg_g_per_km: report.uf_ghg_g_per_km,
+        range_km: report.total_range_km,
+        hybrid: Some(report),
+        ..CycleReport::empty(distance_m).with_misses(&misses, true)
     }
 }
 

@@ -3,15 +3,18 @@
 //! charge-sustaining (CS) SOC is reached, the SOC-balanced CS run, and the
 //! SAE J2841 utility-factor weighting cycle by cycle (SAE J1711):
 //! X_UF = Σ_j (UF(D_j) − UF(D_{j−1}))·X_CD,j + (1 − UF(R_cd))·X_CS.
+//!
+//! Generic over any [`Powertrain`] with a pack and an engine: the procedure
+//! needs only its [`HybridSetup`] and [`Storage`] and passes it runs.
 
 use serde::Serialize;
 
 use crate::components::CycleForces;
-use crate::metrics::{mpg_from_l_per_100km, utility_factor};
-use crate::powertrain::control::{Controller, Minimiser, Strategy};
-use crate::powertrain::parallel::{CycleRun, HybridTotals, Parallel};
-use crate::powertrain::TraceMisses;
-use crate::units::wh_per_km;
+use crate::powertrain::control::Minimiser;
+use crate::powertrain::{
+    Control, CycleTotals, HybridSetup, Pass, Powertrain, Stop, Storage, TraceMisses,
+};
+use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
 
 /// CD passes after which the run gives up (a pack that never depletes).
 const MAX_CD_PASSES: usize = 1_000_000;
@@ -76,92 +79,86 @@ pub struct CsRun {
     /// Runs taken.
     pub runs: usize,
     /// The first run's totals (starts, misses, SOC).
-    pub first: HybridTotals,
+    pub first: CycleTotals,
 }
 
-impl Parallel {
-    fn run(
-        &self,
-        forces: &CycleForces,
-        run: CycleRun,
-        controller: &mut impl Controller,
-    ) -> HybridTotals {
-        self.run_cycle(forces, &run, controller, |_, _, _, _| {})
-    }
+/// The hybrid data of `pt`, which must have a pack and an engine.
+fn hybrid_of(pt: &impl Powertrain) -> Option<(HybridSetup, Storage)> {
+    Some((pt.hybrid()?, pt.storage()?))
+}
 
-    /// The CD run: passes of the cycle from the top of the window until the
-    /// CS SOC is reached.
-    pub fn cd_run(&self, forces: &CycleForces, mass_kg: f64, r_w: f64) -> CdRun {
-        let mut cd = CdRun::default();
-        let mut run = CycleRun {
+/// The CD run: passes of the cycle from the top of the window until the CS
+/// SOC is reached (empty for a powertrain that is no hybrid).
+pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64) -> CdRun {
+    let mut cd = CdRun::default();
+    let Some((setup, storage)) = hybrid_of(pt) else {
+        return cd;
+    };
+    let mut pass = Pass {
+        mass_kg,
+        wheel_radius_m: r_w,
+        soc_start: storage.window.max,
+        engine_on: false,
+        stop: Stop::AtSoc(setup.cs_soc_target),
+        control: Control::ChargeDepleting,
+    };
+    let mut first_start = None;
+    for _ in 0..MAX_CD_PASSES {
+        let t = pt.run_pass(forces, &pass, |_| {});
+        if first_start.is_none() {
+            first_start = t.electric_until_m.map(|d| cd.range_m + d);
+        }
+        cd.range_m += t.distance_m;
+        cd.engine_starts += t.engine_starts;
+        cd.misses.merge(&t.misses);
+        cd.passes.push(CdPass {
+            distance_m: t.distance_m,
+            fuel_j: t.fuel_j,
+            chemical_j: t.chemical_j,
+        });
+        // A pass that does not deplete the pack would repeat without end:
+        // the CD run ends there.
+        if t.stopped || t.distance_m <= 0.0 || t.soc_end >= pass.soc_start {
+            break;
+        }
+        pass.soc_start = t.soc_end;
+        pass.engine_on = t.engine_on_at_end;
+    }
+    cd.electric_range_m = first_start.unwrap_or(cd.range_m);
+    cd
+}
+
+/// The SOC-balanced CS run with the configured strategy (`None` for a
+/// powertrain that is no hybrid).
+pub fn cs_run(
+    pt: &impl Powertrain,
+    forces: &CycleForces,
+    mass_kg: f64,
+    r_w: f64,
+    minimiser: Minimiser,
+) -> Option<CsRun> {
+    let (setup, storage) = hybrid_of(pt)?;
+    let run_at = |x: f64| {
+        let (soc_start, control) = setup.cs_start(x, storage.window, minimiser);
+        let pass = Pass {
             mass_kg,
             wheel_radius_m: r_w,
-            soc_start: self.window.max,
-            stop_soc: Some(self.hybrid.cs_soc_target),
+            soc_start,
             engine_on: false,
+            stop: Stop::Never,
+            control,
         };
-        let mut first_start = None;
-        for _ in 0..MAX_CD_PASSES {
-            let t = self.run(forces, run, &mut self.cd_controller());
-            if first_start.is_none() {
-                first_start = t.electric_until_m.map(|d| cd.range_m + d);
-            }
-            cd.range_m += t.distance_m;
-            cd.engine_starts += t.engine_starts;
-            cd.misses.merge(&t.misses);
-            cd.passes.push(CdPass {
-                distance_m: t.distance_m,
-                fuel_j: t.fuel_j,
-                chemical_j: t.chemical_j,
-            });
-            // A pass that does not deplete the pack would repeat without end:
-            // the CD run ends there.
-            if t.stopped || t.distance_m <= 0.0 || t.soc_end >= run.soc_start {
-                break;
-            }
-            run.soc_start = t.soc_end;
-            run.engine_on = t.engine_on_at_end;
-        }
-        cd.electric_range_m = first_start.unwrap_or(cd.range_m);
-        cd
-    }
-
-    /// The SOC-balanced CS run with the configured strategy.
-    pub fn cs_run(
-        &self,
-        forces: &CycleForces,
-        mass_kg: f64,
-        r_w: f64,
-        minimiser: Minimiser,
-    ) -> CsRun {
-        let target = self.hybrid.cs_soc_target;
-        let s0 = self.control.equivalence_factor;
-        // The knob that retains more charge as it grows: ECMS's s₀, or how far
-        // below the target the thermostat starts.
-        let (x0, dx) = match self.control.strategy {
-            Strategy::Ecms => (s0, 0.25 * s0),
-            Strategy::Thermostat => (0.0, self.control.thermostat_band.max(0.01)),
-        };
-        let run_at = |x: f64| {
-            let (factor, start) = match self.control.strategy {
-                Strategy::Ecms => (x, target),
-                // Starting lower leaves less charge to deplete.
-                Strategy::Thermostat => (s0, (target - x).clamp(self.window.min, self.window.max)),
-            };
-            let run = CycleRun {
-                mass_kg,
-                wheel_radius_m: r_w,
-                soc_start: start,
-                stop_soc: None,
-                engine_on: false,
-            };
-            self.run(forces, run, &mut self.cs_controller(factor, minimiser))
-        };
-        balance(&run_at, x0, dx, s0)
-    }
+        pt.run_pass(forces, &pass, |_| {})
+    };
+    Some(balance(
+        &run_at,
+        setup.knob_start(),
+        setup.knob_step,
+        setup.base_factor,
+    ))
 }
 
-/// Balances the CS result over the knob `x` (see [`Parallel::cs_run`]).
+/// Balances the CS result over the knob `x` (see [`cs_run`]).
 ///
 /// A run whose net chemical energy is below [`EXACT_BALANCE`] of its fuel
 /// energy is taken as it is. Otherwise the knob steps out from `x0` by `dx`
@@ -172,16 +169,11 @@ impl Parallel {
 /// `fuel_per_chemical` (flagged [`Balance::Unbalanced`]). Taking a run that is
 /// merely within the tolerance would credit up to 1 % of the fuel energy in
 /// battery energy — several times the strategy's own sub-optimality.
-fn balance(
-    run_at: &dyn Fn(f64) -> HybridTotals,
-    x0: f64,
-    dx: f64,
-    fuel_per_chemical: f64,
-) -> CsRun {
+fn balance(run_at: &dyn Fn(f64) -> CycleTotals, x0: f64, dx: f64, fuel_per_chemical: f64) -> CsRun {
     let first = run_at(x0);
-    let exact = |t: &HybridTotals| t.chemical_j.abs() <= EXACT_BALANCE * t.fuel_j;
-    let within = |t: &HybridTotals| t.chemical_j.abs() <= BALANCE_TOLERANCE * t.fuel_j;
-    let result = |t: &HybridTotals, balance, runs| CsRun {
+    let exact = |t: &CycleTotals| t.chemical_j.abs() <= EXACT_BALANCE * t.fuel_j;
+    let within = |t: &CycleTotals| t.chemical_j.abs() <= BALANCE_TOLERANCE * t.fuel_j;
+    let result = |t: &CycleTotals, balance, runs| CsRun {
         fuel_j: t.fuel_j,
         distance_m: t.distance_m,
         balance,
@@ -335,5 +327,31 @@ impl HybridCycleReport {
             engine_starts: cs.first.engine_starts,
             total_range_km: cd.range_m / 1000.0 + fuel_left_l / cs_l_per_km,
         }
+    }
+}
+
+/// SAE J2841 fleet utility factor of a charge-depleting distance (MODEL.md §10).
+pub fn utility_factor(distance_km: f64) -> f64 {
+    const C: [f64; 6] = [10.52, -7.282, -26.37, 79.08, -77.36, 26.07];
+    const NORM_MI: f64 = 399.9;
+    let x = distance_km * 1000.0 / M_PER_MILE / NORM_MI;
+    let (sum, _) = C.iter().fold((0.0, 1.0), |(sum, power), c| {
+        (sum + c * power * x, power * x)
+    });
+    1.0 - (-sum).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utility_factors_match_model_md_10() {
+        let km = |mi: f64| mi * M_PER_MILE / 1000.0;
+        assert!((utility_factor(km(10.0)) - 0.228).abs() < 5e-4);
+        assert!((utility_factor(km(40.0)) - 0.617).abs() < 5e-4);
+        assert!((utility_factor(km(100.0)) - 0.865).abs() < 5e-4);
+        assert!((utility_factor(52.604) - 0.5507).abs() < 5e-5);
+        assert_eq!(utility_factor(0.0), 0.0);
     }
 }

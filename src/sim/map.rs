@@ -3,66 +3,8 @@
 
 use serde::Serialize;
 
-use crate::components::engine::{Engine, WillansEngine};
-use crate::components::motor::{Motor, WillansMotor};
+use crate::components::Mappable;
 use crate::units::RADPS_PER_RPM;
-
-/// A machine whose efficiency can be mapped (driving quadrant).
-pub trait Mappable {
-    /// Speed range of the map, rad/s.
-    fn map_speed_range_radps(&self) -> (f64, f64);
-
-    /// Speeds the grid must contain (peaks), rad/s.
-    fn key_speeds_radps(&self) -> Vec<f64>;
-
-    /// Full-load torque, N·m.
-    fn map_max_torque_nm(&self, speed_radps: f64) -> f64;
-
-    /// Input power (fuel or electrical) at (ω, T), W.
-    fn map_input_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64;
-}
-
-impl Mappable for WillansEngine {
-    fn map_speed_range_radps(&self) -> (f64, f64) {
-        (self.idle_speed_radps(), self.max_speed_radps())
-    }
-
-    fn key_speeds_radps(&self) -> Vec<f64> {
-        let p = self.peaks();
-        vec![
-            p.torque_speed_radps,
-            p.power_speed_radps,
-            p.efficiency_speed_radps,
-        ]
-    }
-
-    fn map_max_torque_nm(&self, speed_radps: f64) -> f64 {
-        self.max_torque_nm(speed_radps)
-    }
-
-    fn map_input_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
-        self.fuel_power_w(speed_radps, torque_nm)
-    }
-}
-
-impl Mappable for WillansMotor {
-    /// From 1 % of ω_max (the model's efficiency is 0/0 at standstill) to ω_max.
-    fn map_speed_range_radps(&self) -> (f64, f64) {
-        (0.01 * self.max_speed_radps(), self.max_speed_radps())
-    }
-
-    fn key_speeds_radps(&self) -> Vec<f64> {
-        vec![self.base_speed_radps(), self.peak_efficiency().speed_radps]
-    }
-
-    fn map_max_torque_nm(&self, speed_radps: f64) -> f64 {
-        self.max_torque_nm(speed_radps)
-    }
-
-    fn map_input_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
-        self.electrical_power_w(speed_radps, torque_nm)
-    }
-}
 
 /// One map point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -83,7 +25,11 @@ pub struct MapPoint {
 
 /// The map on `speeds` evenly spaced speeds (plus the key speeds) and
 /// `torques` torque levels per speed, each column ending at full load.
-pub fn efficiency_map(machine: &impl Mappable, speeds: usize, torques: usize) -> Vec<MapPoint> {
+pub fn efficiency_map(
+    machine: &(impl Mappable + ?Sized),
+    speeds: usize,
+    torques: usize,
+) -> Vec<MapPoint> {
     let (lo, hi) = machine.map_speed_range_radps();
     let mut grid: Vec<f64> = (0..speeds.max(2))
         .map(|i| lo + (hi - lo) * i as f64 / (speeds.max(2) - 1) as f64)

@@ -5,56 +5,9 @@
 use serde::Serialize;
 
 use crate::components::RoadLoad;
+use crate::powertrain::Traction;
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
-
-/// What a powertrain can put to the road at full load.
-pub trait Traction {
-    /// Best full-load tractive force at road speed `speed_mps` on wheels of
-    /// radius `wheel_radius_m`, N (accessory load already subtracted).
-    fn max_tractive_force_n(&self, speed_mps: f64, wheel_radius_m: f64) -> f64;
-
-    /// Tractive force the powertrain can hold for `duration_s` at
-    /// `speed_mps`, N (default: the full-load force).
-    fn sustained_tractive_force_n(
-        &self,
-        speed_mps: f64,
-        wheel_radius_m: f64,
-        duration_s: f64,
-    ) -> f64 {
-        let _ = duration_s;
-        self.max_tractive_force_n(speed_mps, wheel_radius_m)
-    }
-
-    /// Highest road speed any machine speed limit allows, m/s.
-    fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64;
-}
-
-/// Settings of the performance tests.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PerformanceTest {
-    /// Euler step, s.
-    pub dt_s: f64,
-    /// Give up accelerating after this long, s.
-    pub max_time_s: f64,
-    /// Speed of the gradeability test (60 mph), m/s.
-    pub gradeability_speed_mps: f64,
-    /// Speed of the sustained-grade test, m/s.
-    pub grade_speed_mps: f64,
-    /// Duration of the sustained-grade test, s.
-    pub sustained_duration_s: f64,
-}
-
-impl Default for PerformanceTest {
-    fn default() -> Self {
-        PerformanceTest {
-            dt_s: 0.01,
-            max_time_s: 120.0,
-            gradeability_speed_mps: 60.0 * MPS_PER_MPH,
-            grade_speed_mps: 60.0 * MPS_PER_MPH,
-            sustained_duration_s: 20.0 * 60.0,
-        }
-    }
-}
+pub use crate::vehicle::PerformanceTest;
 
 /// Performance results; times are `None` when the speed is never reached.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]

@@ -1,13 +1,15 @@
-//! Per-step traces, built only when asked for (`pevsize simulate --trace`).
-//! Columns carry their units; a powertrain's rows carry only its columns.
+//! Per-step traces, built only when asked for (`pevsize simulate --trace`):
+//! one writer for every powertrain, from the common step outcome. Columns
+//! carry their units; a powertrain's rows carry only the columns it fills.
 
 use serde::Serialize;
 
 use crate::components::CycleForces;
-use crate::kinematics::{Step, StepKind};
-use crate::powertrain::parallel::{HybridStep, Mode};
-use crate::powertrain::{ElectricStep, EngineStep, Powertrain};
-use crate::sim::PreparedCycle;
+use crate::error::{Error, Result};
+use crate::kinematics::StepKind;
+use crate::powertrain::{Powertrain, StepRecord, TraceColumns};
+use crate::procedure::PreparedCycle;
+use crate::sim::evaluate::default_pass;
 use crate::units::{MPS_PER_KPH, RADPS_PER_RPM};
 use crate::vehicle::Vehicle;
 
@@ -87,119 +89,72 @@ fn kind_name(kind: StepKind) -> &'static str {
 }
 
 impl TraceRow {
-    fn base(time_s: f64, step: &Step, kind: StepKind, force_n: f64, deficit_w: f64) -> Self {
-        TraceRow {
+    /// The row of one served step at end time `time_s`, with the columns
+    /// `columns` says the powertrain fills; `g_per_j` converts fuel power to
+    /// a mass rate.
+    fn of(time_s: f64, record: &StepRecord<'_>, columns: TraceColumns, g_per_j: f64) -> Self {
+        let (step, o) = (record.step, record.outcome);
+        let mut row = TraceRow {
             time_s,
             speed_kph: step.speed_mps / MPS_PER_KPH,
             accel_mps2: step.accel_mps2,
-            kind: kind_name(kind),
-            wheel_force_n: force_n,
-            wheel_power_kw: force_n * step.speed_mps / 1000.0,
-            deficit_kw: deficit_w / 1000.0,
+            kind: kind_name(record.kind),
+            wheel_force_n: record.force_n,
+            wheel_power_kw: record.force_n * step.speed_mps / 1000.0,
+            deficit_kw: o.deficit_w / 1000.0,
             ..TraceRow::default()
+        };
+        if columns.engine {
+            row.gear = Some(o.gear.map_or(0, |g| g + 1));
+            row.engine_speed_rpm = Some(o.engine_speed_radps / RADPS_PER_RPM);
+            row.engine_torque_nm = Some(o.engine_torque_nm);
+            row.fuel_power_kw = Some(o.fuel_w / 1000.0);
+            row.fuel_rate_g_per_s = Some(o.fuel_w * g_per_j);
         }
-    }
-
-    fn with_engine(mut self, kind: StepKind, e: &EngineStep, g_per_j: f64) -> Self {
-        let coupled = kind == StepKind::Propulsion || (e.fuel_w > 0.0 && kind == StepKind::Braking);
-        self.gear = Some(if coupled { e.gear + 1 } else { 0 });
-        self.engine_speed_rpm = Some(e.speed_radps / RADPS_PER_RPM);
-        self.engine_torque_nm = Some(e.torque_nm);
-        self.fuel_power_kw = Some(e.fuel_w / 1000.0);
-        self.fuel_rate_g_per_s = Some(e.fuel_w * g_per_j);
-        self.slip_loss_kw = Some(e.slip_w / 1000.0);
-        self
-    }
-
-    fn with_hybrid(mut self, h: &HybridStep, g_per_j: f64) -> Self {
-        self.mode = Some(match h.mode {
-            Mode::Electric => "electric",
-            Mode::Hybrid => "hybrid",
-            Mode::Regen => "regen",
-            Mode::Standstill => "standstill",
-        });
-        self.gear = Some(if h.mode == Mode::Standstill {
-            0
-        } else {
-            h.gear + 1
-        });
-        self.engine_speed_rpm = Some(h.engine_speed_radps / RADPS_PER_RPM);
-        self.engine_torque_nm = Some(h.engine_torque_nm);
-        self.fuel_power_kw = Some(h.fuel_w / 1000.0);
-        self.fuel_rate_g_per_s = Some(h.fuel_w * g_per_j);
-        self.motor_speed_rpm = Some(h.input_speed_radps / RADPS_PER_RPM);
-        self.motor_torque_nm = Some(h.motor_torque_nm);
-        self.motor_electrical_kw = Some(h.motor_electrical_w / 1000.0);
-        self.friction_brake_kw = Some(h.friction_w / 1000.0);
-        self.battery_power_kw = Some(h.battery.terminal_power_w / 1000.0);
-        self.battery_current_a = Some(h.battery.current_a);
-        self.battery_voltage_v = Some(h.battery.terminal_voltage_v);
-        self.soc = Some(h.battery.soc_after);
-        self.equivalence_factor = Some(h.equivalence_factor);
-        self
-    }
-
-    fn with_electric(mut self, e: &ElectricStep) -> Self {
-        self.motor_speed_rpm = Some(e.motor_speed_radps / RADPS_PER_RPM);
-        self.motor_torque_nm = Some(e.motor_torque_nm);
-        self.motor_electrical_kw = Some(e.motor_electrical_w / 1000.0);
-        self.friction_brake_kw = Some(e.friction_w / 1000.0);
-        self.battery_power_kw = Some(e.battery.terminal_power_w / 1000.0);
-        self.battery_current_a = Some(e.battery.current_a);
-        self.battery_voltage_v = Some(e.battery.terminal_voltage_v);
-        self.soc = Some(e.battery.soc_after);
-        self
+        if columns.slip {
+            row.slip_loss_kw = Some(o.losses.slip_w / 1000.0);
+        }
+        if columns.motor {
+            row.motor_speed_rpm = Some(o.motor_speed_radps / RADPS_PER_RPM);
+            row.motor_torque_nm = Some(o.motor_torque_nm);
+            row.motor_electrical_kw = Some(o.motor_electrical_w / 1000.0);
+            row.friction_brake_kw = Some(o.losses.friction_w / 1000.0);
+        }
+        if columns.battery {
+            row.battery_power_kw = Some(o.battery.terminal_power_w / 1000.0);
+            row.battery_current_a = Some(o.battery.current_a);
+            row.battery_voltage_v = Some(o.battery.terminal_voltage_v);
+            row.soc = Some(o.battery.soc_after);
+        }
+        if columns.hybrid {
+            row.mode = Some(o.mode.name());
+            row.equivalence_factor = Some(o.equivalence_factor);
+        }
+        row
     }
 }
 
-impl Vehicle {
-    /// Runs `cycle` (one pass, from the top of the SOC window for a battery)
-    /// and hands every step's row to `sink`.
-    pub fn trace(&self, cycle: &PreparedCycle, mut sink: impl FnMut(TraceRow)) {
-        let forces = CycleForces::new(cycle.kinematics.clone(), &self.glider);
-        let (mass, r_w) = (self.test_mass_kg(), self.glider.wheel_radius_m);
-        let mut time_s = 0.0;
-        let mut clock = |step: &Step| {
-            time_s += step.dt_s;
-            time_s
-        };
-        match &self.powertrain {
-            Powertrain::Conventional(c) => {
-                let g_per_j = 1000.0 / (self.fuel.lhv_mj_per_kg * 1e6);
-                c.run_cycle(&forces, mass, r_w, |step, kind, force_n, e| {
-                    let row = TraceRow::base(clock(step), step, kind, force_n, e.deficit_w);
-                    sink(row.with_engine(kind, e, g_per_j));
-                });
-            }
-            Powertrain::Electric(el) => {
-                el.run_cycle(
-                    &forces,
-                    mass,
-                    r_w,
-                    el.window.max,
-                    |step, kind, force_n, e| {
-                        let row = TraceRow::base(clock(step), step, kind, force_n, e.deficit_w);
-                        sink(row.with_electric(e));
-                    },
-                );
-            }
-            Powertrain::Parallel(p) => {
-                let run = crate::powertrain::parallel::CycleRun {
-                    mass_kg: mass,
-                    wheel_radius_m: r_w,
-                    soc_start: p.hybrid.cs_soc_target,
-                    stop_soc: None,
-                    engine_on: false,
-                };
-                let minimiser = crate::powertrain::control::Minimiser::FewCandidates;
-                let mut controller = p.cs_controller(p.control.equivalence_factor, minimiser);
-                let g_per_j = 1000.0 / (self.fuel.lhv_mj_per_kg * 1e6);
-                p.run_cycle(&forces, &run, &mut controller, |step, kind, force_n, h| {
-                    let row = TraceRow::base(clock(step), step, kind, force_n, h.deficit_w);
-                    sink(row.with_hybrid(h, g_per_j));
-                });
-            }
-            Powertrain::Glider => {}
-        }
-    }
+/// Runs one pass of `cycle` (from the top of a pack's window; a hybrid's
+/// charge-sustaining run from its target) and hands every step's row to
+/// `sink`.
+pub fn trace<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    cycle: &PreparedCycle,
+    mut sink: impl FnMut(TraceRow),
+) -> Result<()> {
+    let Some(pt) = &vehicle.powertrain else {
+        return Err(Error::invalid(
+            "powertrain",
+            "a glider has no powertrain to trace",
+        ));
+    };
+    let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
+    let columns = pt.trace_columns();
+    let g_per_j = 1000.0 / (vehicle.fuel.lhv_mj_per_kg * 1e6);
+    let mut time_s = 0.0;
+    pt.run_pass(&forces, &default_pass(vehicle, pt), |record| {
+        time_s += record.step.dt_s;
+        sink(TraceRow::of(time_s, record, columns, g_per_j));
+    });
+    Ok(())
 }

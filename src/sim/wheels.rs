@@ -9,7 +9,9 @@ use crate::components::{CycleForces, RoadLoad};
 use crate::cycle::DriveCycle;
 use crate::error::Result;
 use crate::kinematics::{Kinematics, Scheme, StepKind};
+use crate::powertrain::Powertrain;
 use crate::units::{wh_per_km, MPS_PER_KPH, MPS_PER_MPH};
+use crate::vehicle::Vehicle;
 
 /// One column of the §4 table (one cycle, or the weighted/max aggregate).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -198,4 +200,34 @@ pub struct WheelsReport {
     pub max: WheelEnergy,
     /// Requirement powers, kW.
     pub requirement_power_kw: RequirementPowers,
+}
+
+/// The §4 "at the wheels" analysis of `vehicle`'s glider at test mass over
+/// its procedure's cycles (the 4-cycle by default): one column per cycle,
+/// the weighted and max columns, and the requirement powers.
+pub fn wheels_report<P: Powertrain>(vehicle: &Vehicle<P>) -> Result<WheelsReport> {
+    let mass_kg = vehicle.test_mass_kg();
+    let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
+    let prepared = vehicle.procedure.prepare(scheme, dt_s)?;
+    let weights: Vec<f64> = prepared.iter().map(|c| c.weight).collect();
+    let cycles: Vec<(String, WheelEnergy)> = prepared
+        .into_iter()
+        .map(|c| {
+            let forces = CycleForces::new(c.kinematics, &vehicle.glider);
+            (c.name, WheelEnergy::of_cycle(&forces, mass_kg))
+        })
+        .collect();
+    let columns: Vec<WheelEnergy> = cycles.iter().map(|(_, e)| *e).collect();
+    Ok(WheelsReport {
+        scheme,
+        weighted: WheelEnergy::weighted(&columns, &weights),
+        max: WheelEnergy::max(&columns),
+        requirement_power_kw: RequirementPowers::evaluate(
+            &vehicle.glider,
+            mass_kg,
+            scheme,
+            dt_s.unwrap_or(1.0),
+        )?,
+        cycles,
+    })
 }

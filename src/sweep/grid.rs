@@ -56,19 +56,6 @@ pub struct Axis {
     pub values: AxisValues,
 }
 
-impl AxisSpec {
-    /// Whether every number given is written as a TOML integer.
-    pub(super) fn written_as_integers(&self) -> bool {
-        let bounds = [&self.from, &self.to, &self.step];
-        let mut numbers = self
-            .values
-            .iter()
-            .flatten()
-            .chain(bounds.into_iter().flatten());
-        numbers.all(|v| v.is_integer())
-    }
-}
-
 impl Axis {
     /// Number of values.
     pub fn len(&self) -> usize {
@@ -83,12 +70,17 @@ impl Axis {
         self.len() == 0
     }
 
-    /// Value `index` as a TOML value of the field's type.
-    pub fn toml_value(&self, index: usize) -> toml::Value {
+    /// Value `index` as a number.
+    pub fn value(&self, index: usize) -> f64 {
         match &self.values {
-            AxisValues::Integer(v) => toml::Value::Integer(v[index]),
-            AxisValues::Float(v) => toml::Value::Float(v[index]),
+            AxisValues::Integer(v) => v[index] as f64,
+            AxisValues::Float(v) => v[index],
         }
+    }
+
+    /// Every value as a number, in order.
+    pub fn float_values(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.len()).map(|i| self.value(i))
     }
 
     /// Value `index` as CSV text (shortest round-trip form).
@@ -171,11 +163,11 @@ fn list_values(field: &str, list: &[toml::Value], integer: bool) -> Result<AxisV
             .into_iter()
             .map(|n| as_integer(field, n))
             .collect::<Result<_>>()?;
-        super::reject_repeats(field, &v)?;
+        super::problem::reject_repeats(field, &v)?;
         AxisValues::Integer(v)
     } else {
         let v: Vec<f64> = numbers.into_iter().map(as_float).collect();
-        super::reject_repeats(field, &v)?;
+        super::problem::reject_repeats(field, &v)?;
         AxisValues::Float(v)
     };
     Ok(values)
@@ -274,6 +266,15 @@ impl Grid {
             rest /= n;
         }
         indices
+    }
+
+    /// The parameter values of design `design_id` (< M), one per axis.
+    pub fn values(&self, design_id: u64) -> Vec<f64> {
+        self.indices(design_id)
+            .into_iter()
+            .zip(&self.axes)
+            .map(|(i, axis)| axis.value(i))
+            .collect()
     }
 
     /// Canonical text of the grid (one `path = kind [values]` line per

@@ -1,7 +1,8 @@
 //! Design sweeps (MODEL.md §17): a `[sweep]` table in a vehicle file turns
-//! it into a grid of designs, each a whole vehicle rebuilt from the base
-//! file with the swept fields overridden, evaluated over the shared 4-cycle
-//! and kept when it is on the Pareto front of the feasible designs.
+//! it into a design problem ([`problem::DesignProblem`]: the base vehicle's
+//! typed spec with the swept fields set, its procedure's cycles prepared
+//! once, objectives and constraints) and a grid that solves it: every design
+//! evaluated, kept when it is on the Pareto front of the feasible designs.
 //!
 //! ```toml
 //! [sweep]
@@ -13,9 +14,12 @@
 //! ]
 //! ```
 //!
-//! [`grid`] parses the axes and numbers the designs, [`metrics`] names what
-//! can be minimised, [`pareto`] filters fronts, [`run`] evaluates a shard in
-//! parallel and [`output`] writes and merges the CSV rows.
+//! `constraints` name requirements of the vehicle (default: all of them) or
+//! bound a metric inline (`{ metric = "mpg", min = 30.0 }`).
+//!
+//! [`problem`] is the design problem, [`grid`] parses the axes and numbers
+//! the designs, [`pareto`] filters fronts, [`run`] is the grid solver (a
+//! shard in parallel) and [`output`] formats, parses and merges the rows.
 //!
 //! ```no_run
 //! use pevsize::sweep::{Shard, Sweep};
@@ -26,9 +30,9 @@
 //! ```
 
 pub mod grid;
-pub mod metrics;
 pub mod output;
 pub mod pareto;
+pub mod problem;
 pub mod run;
 
 use std::path::Path;
@@ -36,16 +40,16 @@ use std::path::Path;
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
-use crate::config;
+use crate::config::components::CellSource;
+use crate::config::parameters::{Parameter, ValueKind};
+use crate::config::vehicle::VehicleSpec;
+use crate::config::{self, vehicle::CheckSpec};
 use crate::error::{Error, Result};
-use crate::kinematics::Scheme;
-use crate::metrics::REQUIREMENT_NAMES;
-use crate::sim::PreparedCycle;
 use crate::vehicle::Vehicle;
 
 pub use grid::{Axis, AxisValues, Grid, Shard};
-pub use metrics::{Metric, METRICS};
 pub use output::{DesignRow, FailureCount, FrontKind, Summary};
+pub use problem::{DesignProblem, DesignSpace, Evaluation, FileDesignSpace, Goals};
 pub use run::{Observer, Outcome};
 
 /// Key of the sweep table in a vehicle file.
@@ -57,11 +61,21 @@ pub const SWEEP_KEY: &str = "sweep";
 struct SweepSpec {
     axes: Vec<grid::AxisSpec>,
     objectives: Vec<String>,
-    constraints: Option<Vec<String>>,
+    constraints: Option<Vec<ConstraintSpec>>,
     /// A design missing more of a cycle's wheel energy than this, %, cannot
     /// follow the cycle (a counted failure).
     #[serde(default = "default_max_trace_miss_pct")]
     max_trace_miss_pct: f64,
+}
+
+/// A constraint: a requirement's name, or a bound on a metric.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum ConstraintSpec {
+    /// A requirement of the vehicle, by name.
+    Name(String),
+    /// A bound on a metric (`{ metric = "mpg", min = 30.0 }`).
+    Bound(CheckSpec),
 }
 
 fn default_max_trace_miss_pct() -> f64 {
@@ -71,43 +85,17 @@ fn default_max_trace_miss_pct() -> f64 {
 /// Default share of a cycle's wheel energy a feasible design may miss, %.
 pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
 
-/// A sweep ready to run: the base vehicle table, the grid, the metrics and
-/// objectives, and the 4-cycle prepared once for every design.
+/// A grid sweep of a vehicle file: the design problem of its `[sweep]`
+/// table and the grid that solves it.
 #[derive(Debug, Clone)]
 pub struct Sweep {
     /// The base vehicle's name (every design's name).
-    name: String,
-    base: toml::Table,
-    paths: Vec<Vec<String>>,
+    pub name: String,
+    /// The design problem.
+    pub problem: DesignProblem<FileDesignSpace>,
     /// The design grid.
     pub grid: Grid,
-    /// The metrics of this vehicle, in column order.
-    pub metrics: Vec<Metric>,
-    objectives: Vec<usize>,
-    /// Requirement names a feasible design must pass.
-    pub constraints: Vec<String>,
-    /// Largest share of a cycle's wheel energy a design may miss, %.
-    pub max_trace_miss_pct: f64,
-    cycles: SharedCycles,
     grid_hash: String,
-}
-
-/// The 4-cycle prepared for one scheme and step.
-#[derive(Debug, Clone)]
-struct SharedCycles {
-    scheme: Scheme,
-    dt_s: Option<f64>,
-    cycles: Vec<PreparedCycle>,
-}
-
-impl SharedCycles {
-    fn of(vehicle: &Vehicle) -> Result<Self> {
-        Ok(SharedCycles {
-            scheme: vehicle.simulation.scheme,
-            dt_s: vehicle.simulation.dt_s,
-            cycles: vehicle.four_cycle()?,
-        })
-    }
 }
 
 impl Sweep {
@@ -123,30 +111,33 @@ impl Sweep {
     pub fn from_table(name: &str, mut table: toml::Table) -> Result<Self> {
         let spec = take_spec(&mut table)?;
         inline_cell_files(&mut table)?;
-        let base_vehicle = Vehicle::from_table(name, table.clone())?;
-        let grid = parse_grid(&spec.axes, &table)?;
-        let metrics = metrics::available(&table);
-        let objectives = metrics::objective_indices(&metrics, &spec.objectives)?;
-        let constraints = spec
-            .constraints
-            .unwrap_or_else(|| REQUIREMENT_NAMES.map(String::from).to_vec());
-        metrics::check_constraints(&constraints)?;
-        crate::error::require_non_negative("sweep.max_trace_miss_pct", spec.max_trace_miss_pct)?;
-        let cycles = SharedCycles::of(&base_vehicle)?;
-        let mut sweep = Sweep {
-            name: base_vehicle.name.clone(),
-            paths: grid.axes.iter().map(|a| split_path(&a.path)).collect(),
-            base: table,
-            grid,
-            metrics,
-            objectives,
+        let mut base_spec: VehicleSpec = config::from_table(table.clone())?;
+        base_spec.sweep = None;
+        let base_vehicle = base_spec.build(name, Some(Path::new(".")))?;
+        let (grid, parameters) = parse_grid(&spec.axes, &base_spec)?;
+        let (constraints, extra) = constraints(spec.constraints.as_deref())?;
+        let space = FileDesignSpace::new(
+            base_vehicle.name.clone(),
+            base_spec,
+            base_vehicle.procedure.clone(),
+            parameters,
+            extra.clone(),
+        );
+        let mut base_with_extra = base_vehicle.clone();
+        base_with_extra.requirements.extend(extra);
+        let goals = Goals {
+            objectives: spec.objectives,
             constraints,
             max_trace_miss_pct: spec.max_trace_miss_pct,
-            cycles,
+        };
+        let problem = DesignProblem::new(space, &base_with_extra, goals)?;
+        let mut sweep = Sweep {
+            name: base_vehicle.name,
+            problem,
+            grid,
             grid_hash: String::new(),
         };
-        sweep.check_axis_types()?;
-        sweep.grid_hash = sweep.hash()?;
+        sweep.grid_hash = sweep.hash(&table)?;
         Ok(sweep)
     }
 
@@ -156,66 +147,52 @@ impl Sweep {
         &self.grid_hash
     }
 
-    /// Names of the objectives, in order.
-    pub fn objective_names(&self) -> Vec<String> {
-        self.objectives
-            .iter()
-            .map(|&i| self.metrics[i].name.to_string())
-            .collect()
-    }
-
-    /// The vehicle table of design `design_id`: the base with the overrides.
-    pub fn design_table(&self, design_id: u64) -> toml::Table {
-        let mut table = self.base.clone();
-        for ((axis, path), index) in self
-            .grid
-            .axes
-            .iter()
-            .zip(&self.paths)
-            .zip(self.grid.indices(design_id))
-        {
-            set_field(&mut table, path, axis.toml_value(index));
-        }
-        table
+    /// The parameter values of design `design_id`.
+    pub fn design_values(&self, design_id: u64) -> Vec<f64> {
+        self.grid.values(design_id)
     }
 
     /// The vehicle of design `design_id`.
     pub fn design(&self, design_id: u64) -> Result<Vehicle> {
-        Vehicle::from_table(&self.name, self.design_table(design_id))
+        self.problem.space.build(&self.design_values(design_id))
     }
 
-    /// An axis whose type does not fit its field (a string field, a real
-    /// value on an integer field absent from the file, a misspelt key) is
-    /// an error of the sweep, not a failed design: design 0 shows it.
-    fn check_axis_types(&self) -> Result<()> {
-        if self.grid.size() == 0 {
-            return Ok(());
-        }
-        match self.design(0) {
-            Err(Error::Invalid { field, message })
-                if self.grid.axes.iter().any(|a| a.path == field)
-                    && (message.starts_with("unknown field")
-                        || message.starts_with("invalid type")) =>
-            {
-                Err(Error::invalid(format!("sweep.axes.{field}"), message))
-            }
-            _ => Ok(()),
-        }
-    }
-
-    fn hash(&self) -> Result<String> {
-        let base_text = toml::to_string(&self.base)
+    fn hash(&self, base: &toml::Table) -> Result<String> {
+        let base_text = toml::to_string(base)
             .map_err(|e| Error::invalid("sweep", format!("cannot hash the vehicle: {e}")))?;
         let text = format!(
             "pevsize sweep grid v1\n{base_text}\n[grid]\n{}objectives = {:?}\nconstraints = {:?}\nmax_trace_miss_pct = {}\n",
             self.grid.canonical(),
-            self.objective_names(),
-            self.constraints,
-            self.max_trace_miss_pct
+            self.problem.objective_names(),
+            self.problem.constraints,
+            self.problem.max_trace_miss_pct
         );
         let digest = Sha256::digest(text.as_bytes());
         Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
     }
+}
+
+/// The constraint names (`None`: all requirements) and the requirements the
+/// inline bounds add.
+fn constraints(
+    specs: Option<&[ConstraintSpec]>,
+) -> Result<(Option<Vec<String>>, Vec<crate::requirement::Requirement>)> {
+    let Some(specs) = specs else {
+        return Ok((None, Vec::new()));
+    };
+    let mut names = Vec::new();
+    let mut extra = Vec::new();
+    for (i, c) in specs.iter().enumerate() {
+        match c {
+            ConstraintSpec::Name(name) => names.push(name.clone()),
+            ConstraintSpec::Bound(check) => {
+                let requirement = check.requirement(&format!("sweep.constraints[{i}]"))?;
+                names.push(requirement.name.clone());
+                extra.push(requirement);
+            }
+        }
+    }
+    Ok((Some(names), extra))
 }
 
 fn take_spec(table: &mut toml::Table) -> Result<SweepSpec> {
@@ -251,78 +228,31 @@ fn inline_cell_files(table: &mut toml::Table) -> Result<()> {
     Ok(())
 }
 
-fn parse_grid(specs: &[grid::AxisSpec], table: &toml::Table) -> Result<Grid> {
+/// The grid of the axes and the parameter each axis sets.
+fn parse_grid(specs: &[grid::AxisSpec], base: &VehicleSpec) -> Result<(Grid, Vec<Parameter>)> {
     if specs.is_empty() {
         return Err(Error::invalid("sweep.axes", "name at least one axis"));
     }
-    let axes = specs
-        .iter()
-        .map(|a| Axis::parse(a, is_integer_axis(table, a)?))
-        .collect::<Result<Vec<_>>>()?;
+    debug_assert!(base
+        .battery
+        .as_ref()
+        .is_none_or(|b| matches!(b.cell, CellSource::Inline(_))));
+    let mut axes = Vec::with_capacity(specs.len());
+    let mut parameters = Vec::with_capacity(specs.len());
+    for spec in specs {
+        let field = format!("sweep.axes.{}", spec.path);
+        let parameter = Parameter::resolve(&field, &spec.path, base)?;
+        let axis = Axis::parse(spec, parameter.kind == ValueKind::Integer)?;
+        if let Some(bad) = axis.float_values().find(|v| !parameter.accepts(*v)) {
+            return Err(Error::invalid(
+                field,
+                format!("{} cannot take the value {bad}", spec.path),
+            ));
+        }
+        axes.push(axis);
+        parameters.push(parameter);
+    }
     let paths: Vec<&String> = axes.iter().map(|a| &a.path).collect();
-    reject_repeats("sweep.axes", &paths)?;
-    Grid::new(axes)
-}
-
-fn split_path(path: &str) -> Vec<String> {
-    path.split('.').map(String::from).collect()
-}
-
-/// Whether the axis is an integer one: the field's TOML type in the vehicle
-/// file, or (for a field left at its default) the type of the values given.
-fn is_integer_axis(table: &toml::Table, axis: &grid::AxisSpec) -> Result<bool> {
-    let field = format!("sweep.axes.{}", axis.path);
-    let parts = split_path(&axis.path);
-    let Some((leaf, parents)) = parts
-        .split_last()
-        .filter(|_| parts.iter().all(|p| !p.is_empty()))
-    else {
-        return Err(Error::invalid(field, "is not a dotted field path"));
-    };
-    let mut node = table;
-    for (depth, part) in parents.iter().enumerate() {
-        node = match node.get(part) {
-            Some(toml::Value::Table(t)) => t,
-            _ => {
-                let prefix = parts[..=depth].join(".");
-                return Err(Error::invalid(
-                    field,
-                    format!("unknown path: the vehicle has no [{prefix}] table"),
-                ));
-            }
-        };
-    }
-    match node.get(leaf) {
-        Some(toml::Value::Integer(_)) => Ok(true),
-        Some(toml::Value::Float(_)) => Ok(false),
-        Some(other) => Err(Error::invalid(
-            field,
-            format!("is not a numeric field (it is a {})", other.type_str()),
-        )),
-        None => Ok(axis.written_as_integers()),
-    }
-}
-
-fn set_field(table: &mut toml::Table, path: &[String], value: toml::Value) {
-    let Some((leaf, parents)) = path.split_last() else {
-        return;
-    };
-    let mut node = table;
-    for part in parents {
-        match node.get_mut(part) {
-            Some(toml::Value::Table(t)) => node = t,
-            _ => return,
-        }
-    }
-    node.insert(leaf.clone(), value);
-}
-
-/// Rejects a list that names the same thing twice.
-fn reject_repeats<T: std::fmt::Display + PartialEq>(field: &str, values: &[T]) -> Result<()> {
-    for (i, a) in values.iter().enumerate() {
-        if values[..i].contains(a) {
-            return Err(Error::invalid(field, format!("`{a}` is listed twice")));
-        }
-    }
-    Ok(())
+    problem::reject_repeats("sweep.axes", &paths)?;
+    Ok((Grid::new(axes)?, parameters))
 }

@@ -1,25 +1,26 @@
 //! What a sweep writes: one CSV row per design, the run summary, and the
 //! merge of shard outputs.
 //!
+//! Rows hold numbers; this module alone turns them into text and back.
 //! Columns, in order: `design_id`; every swept field under its dotted path;
-//! every metric of the vehicle (names with units, [`super::METRICS`]);
-//! `req_<requirement>` = `pass`/`fail` for every requirement of MODEL.md
-//! §15; `total_violation` — Σ over the constraints of the shortfall over
+//! every metric of the problem (names with units, `crate::metrics`);
+//! `req_<requirement>` = `pass`/`fail` for every requirement of the vehicle;
+//! `total_violation` — Σ over the constraints of the shortfall over
 //! |target| (0 when all pass, `inf` when a value is never reached);
-//! `feasible`; `failure` — why a design could not be evaluated (only in
-//! `all.csv`). Numbers are Rust's shortest round-trip form, so the same
-//! design prints the same bytes whatever the threads or shards, and parses
-//! back to the same value. A missing value is an empty cell.
+//! `feasible`; `failure` — why a design could not be evaluated or follow a
+//! cycle. Numbers are Rust's shortest round-trip form, so the same design
+//! prints the same bytes whatever the threads or shards, and parses back to
+//! the same value. A missing value is an empty cell.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use super::pareto::{objective_key, Candidate};
+use super::problem::{Evaluation, Failure};
 use super::run::Tally;
 use super::{Shard, Sweep};
 use crate::error::{Error, Result};
-use crate::metrics::REQUIREMENT_NAMES;
 
 /// Name of the design-id column.
 pub const DESIGN_ID: &str = "design_id";
@@ -30,19 +31,73 @@ pub const FEASIBLE: &str = "feasible";
 /// Name of the failure-reason column.
 pub const FAILURE: &str = "failure";
 
-/// One design: its CSV record and what the Pareto filter needs.
+/// One design: its parameter values and evaluation, and what the Pareto
+/// filter compares.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignRow {
     /// The design's id.
     pub design_id: u64,
+    /// Its parameter values, one per axis.
+    pub values: Vec<f64>,
+    /// Its evaluation.
+    pub evaluation: Evaluation,
     /// Objective keys (see [`objective_key`]).
     pub objectives: Vec<f64>,
-    /// Total normalised constraint violation (0 when feasible).
+    /// Total normalised constraint violation key (0 when feasible).
     pub violation: f64,
-    /// Whether every constraint passes.
-    pub feasible: bool,
-    /// The CSV fields, in [`header`] order.
-    pub record: Vec<String>,
+}
+
+impl DesignRow {
+    /// The row of design `design_id` with parameter values `values`,
+    /// evaluated as `evaluation`, for objectives at `objectives` in its
+    /// metrics.
+    pub fn new(
+        design_id: u64,
+        values: Vec<f64>,
+        evaluation: Evaluation,
+        objectives: &[usize],
+    ) -> Self {
+        DesignRow {
+            design_id,
+            values,
+            objectives: objectives
+                .iter()
+                .map(|&i| objective_key(evaluation.metrics[i]))
+                .collect(),
+            violation: objective_key(evaluation.violation),
+            evaluation,
+        }
+    }
+
+    /// Whether the design is feasible.
+    pub fn feasible(&self) -> bool {
+        self.evaluation.feasible
+    }
+
+    /// The CSV fields, in [`Layout::header`] order.
+    pub fn record(&self) -> Vec<String> {
+        let e = &self.evaluation;
+        let mut record = Vec::with_capacity(4 + self.values.len() + e.metrics.len());
+        record.push(self.design_id.to_string());
+        record.extend(self.values.iter().map(|v| v.to_string()));
+        record.extend(e.metrics.iter().map(|v| number_text(*v)));
+        record.extend(e.requirements.iter().map(|r| {
+            match r {
+                Some(true) => "pass",
+                Some(false) => "fail",
+                None => "",
+            }
+            .to_string()
+        }));
+        record.push(number_text(e.violation));
+        record.push(e.feasible.to_string());
+        record.push(
+            e.failure
+                .as_ref()
+                .map_or(String::new(), |f| f.reason.clone()),
+        );
+        record
+    }
 }
 
 impl Candidate for DesignRow {
@@ -55,58 +110,63 @@ impl Candidate for DesignRow {
     }
 }
 
-/// The CSV header of a sweep's rows.
-pub fn header(sweep: &Sweep) -> Vec<String> {
-    let mut columns = vec![DESIGN_ID.to_string()];
-    columns.extend(sweep.grid.axes.iter().map(|a| a.path.clone()));
-    columns.extend(sweep.metrics.iter().map(|m| m.name.to_string()));
-    columns.extend(REQUIREMENT_NAMES.iter().map(|r| format!("req_{r}")));
-    columns.extend([TOTAL_VIOLATION, FEASIBLE, FAILURE].map(String::from));
-    columns
-}
-
 /// A number as CSV text: shortest round-trip form, empty when missing.
 pub fn number_text(value: Option<f64>) -> String {
     value.map_or_else(String::new, |v| v.to_string())
 }
 
-/// Where the front columns are in a header.
-#[derive(Debug, Clone)]
-pub struct Columns {
-    width: usize,
-    design_id: usize,
-    objectives: Vec<usize>,
-    violation: usize,
-    feasible: usize,
+/// The columns of a sweep's rows: `design_id`, the parameters, the metrics,
+/// `req_<requirement>` per requirement, `total_violation`, `feasible`,
+/// `failure`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Layout {
+    /// Parameter (axis) paths.
+    pub parameters: Vec<String>,
+    /// Metric names.
+    pub metrics: Vec<String>,
+    /// Requirement names.
+    pub requirements: Vec<String>,
+    /// Positions of the objectives in `metrics`.
+    pub objectives: Vec<usize>,
 }
 
-impl Columns {
-    /// Finds the columns the front needs in `header`.
-    pub fn find(header: &[String], objectives: &[String]) -> Result<Self> {
-        let at = |name: &str| {
-            header
-                .iter()
-                .position(|h| h == name)
-                .ok_or_else(|| Error::invalid("front.csv", format!("has no `{name}` column")))
-        };
-        Ok(Columns {
-            width: header.len(),
-            design_id: at(DESIGN_ID)?,
-            objectives: objectives.iter().map(|o| at(o)).collect::<Result<_>>()?,
-            violation: at(TOTAL_VIOLATION)?,
-            feasible: at(FEASIBLE)?,
-        })
+impl Layout {
+    /// The layout of `sweep`'s rows.
+    pub fn of(sweep: &Sweep) -> Self {
+        let p = &sweep.problem;
+        Layout {
+            parameters: sweep.grid.axes.iter().map(|a| a.path.clone()).collect(),
+            metrics: p.metrics.iter().map(|m| m.name.clone()).collect(),
+            requirements: p.requirements.clone(),
+            objectives: p.objectives.clone(),
+        }
     }
 
-    /// The design of a CSV record read back from a front file.
-    pub fn row(&self, record: Vec<String>) -> Result<DesignRow> {
-        let bad = |what: &str| Error::invalid("front.csv", format!("bad {what} in row {record:?}"));
-        if record.len() != self.width {
+    /// The CSV header.
+    pub fn header(&self) -> Vec<String> {
+        let mut columns = vec![DESIGN_ID.to_string()];
+        columns.extend(self.parameters.iter().cloned());
+        columns.extend(self.metrics.iter().cloned());
+        columns.extend(self.requirements.iter().map(|r| format!("req_{r}")));
+        columns.extend([TOTAL_VIOLATION, FEASIBLE, FAILURE].map(String::from));
+        columns
+    }
+
+    /// The design of a CSV record read back from a front file; numbers parse
+    /// back exactly (they were written in shortest round-trip form).
+    pub fn row(&self, record: &csv::StringRecord) -> Result<DesignRow> {
+        let bad = |what: &str| {
+            Error::invalid(
+                "front.csv",
+                format!("bad {what} in row {:?}", record.iter().collect::<Vec<_>>()),
+            )
+        };
+        if record.len() != self.header().len() {
             return Err(bad("number of fields"));
         }
-        let design_id = record[self.design_id].parse().map_err(|_| bad(DESIGN_ID))?;
+        let field = |i: usize| record.get(i).unwrap_or("");
         let number = |i: usize| -> Result<Option<f64>> {
-            match record[i].as_str() {
+            match field(i) {
                 "" => Ok(None),
                 text => text
                     .parse()
@@ -114,20 +174,48 @@ impl Columns {
                     .map_err(|_| bad(&format!("number `{text}`"))),
             }
         };
-        let objectives = self
-            .objectives
-            .iter()
-            .map(|&i| number(i).map(objective_key))
+        let design_id = field(0).parse().map_err(|_| bad(DESIGN_ID))?;
+        let (p, m, r) = (
+            self.parameters.len(),
+            self.metrics.len(),
+            self.requirements.len(),
+        );
+        let values = (1..=p)
+            .map(|i| number(i)?.ok_or_else(|| bad("parameter value")))
             .collect::<Result<_>>()?;
-        let violation = objective_key(number(self.violation)?);
-        let feasible = record[self.feasible] == "true";
-        Ok(DesignRow {
-            design_id,
-            objectives,
-            violation,
+        let metrics = (1 + p..1 + p + m).map(number).collect::<Result<_>>()?;
+        let requirements = (1 + p + m..1 + p + m + r)
+            .map(|i| match field(i) {
+                "pass" => Ok(Some(true)),
+                "fail" => Ok(Some(false)),
+                "" => Ok(None),
+                _ => Err(bad("requirement outcome")),
+            })
+            .collect::<Result<_>>()?;
+        let tail = 1 + p + m + r;
+        let feasible = match field(tail + 1) {
+            "true" => true,
+            "false" => false,
+            _ => return Err(bad(FEASIBLE)),
+        };
+        let failure = (!field(tail + 2).is_empty()).then(|| Failure {
+            reason: field(tail + 2).to_string(),
+            message: String::new(),
+            evaluated: true,
+        });
+        let evaluation = Evaluation {
+            metrics,
+            requirements,
+            violation: number(tail)?,
             feasible,
-            record,
-        })
+            failure,
+        };
+        Ok(DesignRow::new(
+            design_id,
+            values,
+            evaluation,
+            &self.objectives,
+        ))
     }
 }
 
@@ -195,6 +283,8 @@ pub struct Summary {
     pub failures: BTreeMap<String, FailureCount>,
     /// Objective metric names (minimised).
     pub objectives: Vec<String>,
+    /// The columns of the rows.
+    pub layout: Layout,
     /// Requirement names used as constraints.
     pub constraints: Vec<String>,
     /// Wall time, s (summed over the shards of a merge).

@@ -1,8 +1,7 @@
-//! Evaluating a shard of the grid in parallel (rayon on the current thread
-//! pool): each design is rebuilt from the base table with its overrides and
-//! evaluated over the shared 4-cycle; per-thread tallies (counts, failures
-//! by reason, a running Pareto front) are folded and merged, so memory is
-//! bounded by the front, not the grid. Designs go in chunks of
+//! The grid solver: a shard of the grid evaluated in parallel (rayon on the
+//! current thread pool), each design through [`DesignProblem::evaluate`];
+//! per-thread tallies (counts, failures by reason, a running Pareto front)
+//! are folded and merged, so memory is bounded by the front, not the grid. Designs go in chunks of
 //! [`CHUNK_DESIGNS`] so that every design's row can be streamed in
 //! design_id order (`all.csv`) and a cancellation is seen promptly.
 
@@ -11,13 +10,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::output::{number_text, DesignRow, FailureCount, FrontKind, Summary};
-use super::pareto::{objective_key, FrontBuilder};
+use super::output::{DesignRow, FailureCount, FrontKind, Layout, Summary};
+use super::pareto::FrontBuilder;
+use super::problem::DesignProblem;
 use super::{Shard, Sweep};
 use crate::error::{Error, Result};
-use crate::metrics::{RequirementCheck, REQUIREMENT_NAMES};
-use crate::sim::evaluate::VehicleReport;
-use crate::vehicle::Vehicle;
 
 /// Designs per chunk between two streaming points.
 pub const CHUNK_DESIGNS: u64 = 4096;
@@ -101,124 +98,7 @@ impl Sweep {
 
     /// The row of one design, and why it failed (reason, message) if it did.
     pub fn evaluate_design(&self, design_id: u64) -> (DesignRow, Option<Failure>) {
-        let report = self.design(design_id).and_then(|v| self.report(&v));
-        let report = match report {
-            Ok(report) => report,
-            Err(e) => {
-                let failure = (failure_reason(&e), e.to_string());
-                return (self.row(design_id, None, Some(&failure.0)), Some(failure));
-            }
-        };
-        let undrivable: Vec<&str> = report
-            .cycles
-            .iter()
-            .filter(|(_, c)| !c.drivable)
-            .map(|(name, _)| name.as_str())
-            .collect();
-        let missed: Vec<&str> = report
-            .cycles
-            .iter()
-            .filter(|(_, c)| c.trace_miss_energy_pct > self.max_trace_miss_pct)
-            .map(|(name, _)| name.as_str())
-            .collect();
-        let reason = if !undrivable.is_empty() {
-            Some(format!("not drivable: {}", undrivable.join(", ")))
-        } else if !missed.is_empty() {
-            let limit = self.max_trace_miss_pct;
-            Some(format!(
-                "misses over {limit} % of the wheel energy: {}",
-                missed.join(", ")
-            ))
-        } else {
-            None
-        };
-        let failure =
-            reason.map(|reason| (reason.clone(), format!("design {design_id}: {reason}")));
-        let row = self.row(
-            design_id,
-            Some(&report),
-            failure.as_ref().map(|f| f.0.as_str()),
-        );
-        (row, failure)
-    }
-
-    /// The design's report over the shared cycles (or its own, when an axis
-    /// changed the scheme or step).
-    fn report(&self, vehicle: &Vehicle) -> Result<VehicleReport> {
-        let shared = &self.cycles;
-        let sim = &vehicle.simulation;
-        if sim.scheme == shared.scheme && sim.dt_s == shared.dt_s {
-            vehicle.evaluate_on(&shared.cycles)
-        } else {
-            vehicle.evaluate_on(&vehicle.four_cycle()?)
-        }
-    }
-
-    fn row(
-        &self,
-        design_id: u64,
-        report: Option<&VehicleReport>,
-        failure: Option<&str>,
-    ) -> DesignRow {
-        let mut record = vec![design_id.to_string()];
-        let indices = self.grid.indices(design_id);
-        record.extend(self.grid.axes.iter().zip(indices).map(|(a, i)| a.text(i)));
-        let metrics: Vec<Option<f64>> = self
-            .metrics
-            .iter()
-            .map(|m| report.and_then(|r| (m.value)(r)))
-            .collect();
-        record.extend(metrics.iter().map(|v| number_text(*v)));
-        let checks = report.and_then(|r| r.requirements.as_ref());
-        record.extend(REQUIREMENT_NAMES.iter().map(|name| {
-            let pass = checks
-                .and_then(|c| c.iter().find(|(n, _)| n == name))
-                .map(|(_, c)| c.pass);
-            pass.map_or("", |p| if p { "pass" } else { "fail" })
-                .to_string()
-        }));
-        let violation = checks.map(|c| self.violation(c));
-        let feasible = failure.is_none() && self.passes(checks);
-        record.push(number_text(violation));
-        record.push(feasible.to_string());
-        record.push(failure.unwrap_or("").to_string());
-        DesignRow {
-            design_id,
-            objectives: self
-                .objectives
-                .iter()
-                .map(|&i| objective_key(metrics[i]))
-                .collect(),
-            violation: objective_key(violation),
-            feasible,
-            record,
-        }
-    }
-
-    /// Σ over the constraints of the shortfall over |target| (a value never
-    /// reached counts as +∞).
-    fn violation(&self, checks: &[(String, RequirementCheck)]) -> f64 {
-        self.constrained(checks)
-            .map(|c| match (c.pass, c.margin) {
-                (true, _) => 0.0,
-                (false, Some(margin)) => (-margin).max(0.0) / c.target.abs().max(f64::MIN_POSITIVE),
-                (false, None) => f64::INFINITY,
-            })
-            .sum()
-    }
-
-    fn passes(&self, checks: Option<&Vec<(String, RequirementCheck)>>) -> bool {
-        checks.is_some_and(|c| self.constrained(c).all(|c| c.pass))
-    }
-
-    fn constrained<'a>(
-        &'a self,
-        checks: &'a [(String, RequirementCheck)],
-    ) -> impl Iterator<Item = &'a RequirementCheck> + 'a {
-        checks
-            .iter()
-            .filter(|(name, _)| self.constraints.contains(name))
-            .map(|(_, c)| c)
+        evaluate_point(&self.problem, design_id, self.design_values(design_id))
     }
 
     fn summary_template(&self, shard: Shard) -> Summary {
@@ -235,21 +115,33 @@ impl Sweep {
             front: FrontKind::Empty,
             least_violation: None,
             failures: BTreeMap::new(),
-            objectives: self.objective_names(),
-            constraints: self.constraints.clone(),
+            objectives: self.problem.objective_names(),
+            layout: Layout::of(self),
+            constraints: self.problem.constraints.clone(),
             wall_time_s: 0.0,
             designs_per_s: 0.0,
         }
     }
 }
 
-/// The reason a design could not be evaluated: the field of a validation
-/// error, else the message.
-fn failure_reason(error: &Error) -> String {
-    match error {
-        Error::Invalid { field, .. } => format!("invalid {field}"),
-        other => other.to_string(),
-    }
+/// Evaluates design `design_id` at parameter values `values`: its row,
+/// and why it failed (reason, message) if it did.
+pub fn evaluate_point<S: super::DesignSpace>(
+    problem: &DesignProblem<S>,
+    design_id: u64,
+    values: Vec<f64>,
+) -> (DesignRow, Option<Failure>) {
+    let evaluation = problem.evaluate(&values);
+    let failure = evaluation.failure.as_ref().map(|f| {
+        let message = if f.evaluated {
+            format!("design {design_id}: {}", f.reason)
+        } else {
+            f.message.clone()
+        };
+        (f.reason.clone(), message)
+    });
+    let row = DesignRow::new(design_id, values, evaluation, &problem.objectives);
+    (row, failure)
 }
 
 /// Counts and fronts of a set of designs; merged across threads, chunks
@@ -297,7 +189,7 @@ impl Tally {
                 };
                 add_failure(&mut self.failures, reason, count);
             }
-            None if row.feasible => {
+            None if row.feasible() => {
                 self.feasible += 1;
                 self.least = None;
                 self.front.push(row);

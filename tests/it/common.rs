@@ -40,7 +40,7 @@ pub fn vehicle(name: &str) -> PathBuf {
 pub fn variant(base: &str, overrides: &str) -> pevsize::Vehicle {
     let mut table = pevsize::config::load_table(&vehicle(base)).unwrap();
     pevsize::config::merge_into(&mut table, pevsize::config::parse_table(overrides).unwrap());
-    pevsize::Vehicle::from_table("variant", table).unwrap()
+    pevsize::config::vehicle_from_table("variant", table).unwrap()
 }
 
 /// Runs the built `pevsize` binary with `args` in `dir`.
@@ -77,4 +77,35 @@ pub fn pevsize_error(dir: &Path, args: &[&str]) -> String {
         "one line, no backtrace: {stderr}"
     );
     stderr
+}
+
+/// The vehicle's procedure prepared for its scheme and step.
+pub fn cycles(car: &pevsize::Vehicle) -> Vec<pevsize::procedure::PreparedCycle> {
+    car.procedure
+        .prepare(car.simulation.scheme, car.simulation.dt_s)
+        .unwrap()
+}
+
+/// The road-load terms of the vehicle's procedure cycles.
+pub fn forces(car: &pevsize::Vehicle) -> Vec<pevsize::components::CycleForces> {
+    cycles(car)
+        .into_iter()
+        .map(|c| pevsize::components::CycleForces::new(c.kinematics, &car.glider))
+        .collect()
+}
+
+/// A whole-cycle pass of `car` from `soc_start` under `control`.
+pub fn pass(
+    car: &pevsize::Vehicle,
+    soc_start: f64,
+    control: pevsize::powertrain::Control,
+) -> pevsize::powertrain::Pass {
+    pevsize::powertrain::Pass {
+        mass_kg: car.test_mass_kg(),
+        wheel_radius_m: car.glider.wheel_radius_m,
+        soc_start,
+        engine_on: false,
+        stop: pevsize::powertrain::Stop::Never,
+        control,
+    }
 }

@@ -1,13 +1,12 @@
 //! The conventional HR-V (MODEL.md §5–§9, §18): golden values, closed-form
 //! and energy-balance checks, scaling and bad inputs.
 
-use pevsize::components::CycleForces;
-use pevsize::powertrain::Powertrain;
+use pevsize::powertrain::{AnyPowertrain, Control, Powertrain};
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
 
-use crate::common::{assert_performance, assert_rel, pevsize_error, pevsize_json, vehicle};
+use crate::common::{assert_performance, assert_rel, pass, pevsize_error, pevsize_json, vehicle};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
@@ -173,9 +172,11 @@ fn constant_speed_fuel_is_the_willans_formula_by_hand() {
     )
     .unwrap();
     let car = hrv();
-    let report = car
-        .evaluate_on(&[PreparedCycle::new(&cycle, 0.0, Scheme::Midpoint, None).unwrap()])
-        .unwrap();
+    let report = pevsize::evaluate_on(
+        &car,
+        &[PreparedCycle::new(&cycle, 0.0, Scheme::Midpoint, None).unwrap()],
+    )
+    .unwrap();
     let fuel_wh_per_km = report.cycles[0].1.fuel.as_ref().unwrap().fuel_wh_per_km;
     let m = car.test_mass_kg();
     let force = m * 9.81 * 0.009 + 0.5 * 1.26 * 0.75 * v * v;
@@ -206,17 +207,14 @@ fn energy_balances_on_every_cycle_and_setting() {
         } else {
             hrv()
         };
-        let Powertrain::Conventional(c) = &car.powertrain else {
+        let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else {
             panic!("conventional")
         };
-        for cycle in car.four_cycle().unwrap() {
-            let forces = CycleForces::new(cycle.kinematics.clone(), &car.glider);
-            let t = c.run_cycle(
-                &forces,
-                car.test_mass_kg(),
-                car.glider.wheel_radius_m,
-                |_, _, _, _| {},
-            );
+        for (cycle, forces) in crate::common::cycles(&car)
+            .into_iter()
+            .zip(crate::common::forces(&car))
+        {
+            let t = c.run_pass(&forces, &pass(&car, 0.0, Control::Default), |_| {});
             let parts = t.wheel_j + t.driveline_loss_j + t.slip_j + t.accessory_j;
             assert_rel(
                 &format!("{} balance (study {study})", cycle.name),
@@ -232,7 +230,7 @@ fn energy_balances_on_every_cycle_and_setting() {
 #[test]
 fn a_tiny_engine_misses_the_us06_trace_but_still_reports() {
     let car = with_table("[engine]\ndisplacement_l = 0.6\n");
-    let report = car.evaluate().unwrap();
+    let report = pevsize::evaluate(&car).unwrap();
     let highway = &report.cycles[3].1;
     assert!(
         highway.trace_miss_steps > 20,
@@ -248,7 +246,7 @@ fn displacement_scaling_is_monotonic() {
     let mut last: Option<(f64, f64)> = None;
     for litres in [1.0, 1.3, 1.6, 1.9, 2.2, 2.5] {
         let car = with_table(&format!("[engine]\ndisplacement_l = {litres}\n"));
-        let report = car.evaluate().unwrap();
+        let report = pevsize::evaluate(&car).unwrap();
         let udds = report.cycles[0].1.fuel.as_ref().unwrap().fuel_wh_per_km;
         let accel = report.performance.accel_0_60_mph_s.unwrap_or(f64::INFINITY);
         if let Some((last_udds, last_accel)) = last {
@@ -397,7 +395,7 @@ fn a_trace_has_one_row_per_step_with_units_in_the_header() {
 #[test]
 fn gradeability_stays_at_60_mph_whatever_the_sustained_grade_speed() {
     let slow = with_table("[requirements]\nsustained_grade_speed_mph = 30.0\n");
-    let p = slow.performance();
+    let p = pevsize::sim::evaluate::performance(&slow, slow.powertrain.as_ref().unwrap());
     assert_rel(
         "gradeability at 60 mph",
         p.gradeability_60mph_pct,
@@ -410,10 +408,12 @@ fn gradeability_stays_at_60_mph_whatever_the_sustained_grade_speed() {
 #[test]
 fn a_high_drivability_floor_yields_to_the_demand_instead_of_missing_the_trace() {
     let car = with_table("[simulation]\nmin_rpm_in_gear_rpm = 4000.0\n");
-    let report = car.evaluate().unwrap();
+    let report = pevsize::evaluate(&car).unwrap();
     let udds = &report.cycles[0].1;
     assert_eq!(udds.trace_miss_steps, 0, "{udds:?}");
-    let baseline = hrv().evaluate().unwrap().cycles[0].1.energy_wh_per_km;
+    let baseline = pevsize::evaluate(&hrv()).unwrap().cycles[0]
+        .1
+        .energy_wh_per_km;
     assert!(
         udds.energy_wh_per_km > baseline && udds.energy_wh_per_km < 2.0 * baseline,
         "{udds:?}"
@@ -434,7 +434,7 @@ fn backward_scheme_charges_an_uphill_deceleration_as_propulsion() {
         .collect();
     let cycle = DriveCycle::new(
         "uphill",
-        (0..=n).map(f64::from).collect(),
+        (0..=n).map(|i| i as f64).collect(),
         speed,
         Some(vec![0.06; n as usize + 1]),
     )
@@ -442,7 +442,7 @@ fn backward_scheme_charges_an_uphill_deceleration_as_propulsion() {
     let fuel = |scheme: &str| {
         let car = with_table(&format!("[simulation]\nscheme = \"{scheme}\"\n"));
         let prepared = PreparedCycle::new(&cycle, 0.0, car.simulation.scheme, None).unwrap();
-        car.evaluate_on(&[prepared]).unwrap().cycles[0]
+        pevsize::evaluate_on(&car, &[prepared]).unwrap().cycles[0]
             .1
             .energy_wh_per_km
     };

@@ -152,14 +152,14 @@ fn variant(text: &str) -> Vehicle {
 fn trace_of(car: &Vehicle, cycle: &DriveCycle) -> Vec<TraceRow> {
     let prepared = PreparedCycle::new(cycle, 0.0, Scheme::Midpoint, None).unwrap();
     let mut rows = Vec::new();
-    car.trace(&prepared, |r| rows.push(r));
+    pevsize::sim::trace::trace(car, &prepared, |r| rows.push(r)).unwrap();
     rows
 }
 
 #[test]
 fn a_pack_too_small_for_the_demand_reports_limited_steps_not_nan() {
     let car = variant("[battery]\nseries = 15\nparallel = 1\nmodules = 1\n");
-    let report = car.evaluate().unwrap();
+    let report = pevsize::evaluate(&car).unwrap();
     let us06 = &report.cycles[3].1;
     let electric = us06.electric.as_ref().unwrap();
     assert!(electric.battery_limited_steps > 0, "{electric:?}");

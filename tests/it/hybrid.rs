@@ -1,13 +1,13 @@
 //! The parallel plug-in hybrid (MODEL.md §10, §14, §19).
 
+use pevsize::components::battery::Battery;
 use pevsize::components::CycleForces;
 use pevsize::powertrain::control::Minimiser;
-use pevsize::powertrain::parallel::{CycleRun, Parallel};
-use pevsize::powertrain::Powertrain;
-use pevsize::sim::hybrid::Balance;
+use pevsize::powertrain::{AnyPowertrain, Control, Parallel, Powertrain};
+use pevsize::sim::hybrid::{self, Balance, CsRun};
 use pevsize::Vehicle;
 
-use crate::common::{assert_rel, pevsize_json, variant, vehicle};
+use crate::common::{assert_rel, forces, pass, pevsize_json, variant, vehicle};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
@@ -21,17 +21,14 @@ fn load(name: &str) -> Vehicle {
 
 fn parallel(car: &Vehicle) -> &Parallel {
     match &car.powertrain {
-        Powertrain::Parallel(p) => p,
+        Some(AnyPowertrain::Parallel(p)) => p,
         other => panic!("not a hybrid: {other:?}"),
     }
 }
 
-fn forces(car: &Vehicle) -> Vec<CycleForces> {
-    car.four_cycle()
-        .unwrap()
-        .into_iter()
-        .map(|c| CycleForces::new(c.kinematics, &car.glider))
-        .collect()
+fn cs_run(car: &Vehicle, f: &CycleForces, minimiser: Minimiser) -> CsRun {
+    let (m, r) = (car.test_mass_kg(), car.glider.wheel_radius_m);
+    hybrid::cs_run(parallel(car), f, m, r, minimiser).unwrap()
 }
 
 #[test]
@@ -138,14 +135,8 @@ fn hev_has_no_charge_depleting_part() {
 fn charge_sustaining_runs_end_soc_balanced() {
     for file in ["phev.toml", "hev.toml"] {
         let car = load(file);
-        let p = parallel(&car);
         for f in forces(&car) {
-            let cs = p.cs_run(
-                &f,
-                car.test_mass_kg(),
-                car.glider.wheel_radius_m,
-                Minimiser::FewCandidates,
-            );
+            let cs = cs_run(&car, &f, Minimiser::FewCandidates);
             assert_ne!(
                 cs.balance,
                 Balance::Unbalanced,
@@ -167,15 +158,11 @@ fn energy_balances_on_every_cycle() {
     let p = parallel(&car);
     for f in forces(&car) {
         for soc_start in [0.30, 0.9] {
-            let run = CycleRun {
-                mass_kg: car.test_mass_kg(),
-                wheel_radius_m: car.glider.wheel_radius_m,
-                soc_start,
-                stop_soc: None,
-                engine_on: false,
+            let control = Control::ChargeSustaining {
+                factor: 2.5,
+                minimiser: Minimiser::FewCandidates,
             };
-            let mut controller = p.cs_controller(2.5, Minimiser::FewCandidates);
-            let t = p.run_cycle(&f, &run, &mut controller, |_, _, _, _| {});
+            let t = p.run_pass(&f, &pass(&car, soc_start, control), |_| {});
             let energy_in = t.fuel_j + t.chemical_j;
             let out = t.wheel_j
                 + t.friction_j
@@ -200,11 +187,9 @@ fn energy_balances_on_every_cycle() {
 #[test]
 fn few_candidates_ecms_matches_the_fine_grid_oracle() {
     let car = load("phev.toml");
-    let p = parallel(&car);
     for f in forces(&car) {
-        let (m, r) = (car.test_mass_kg(), car.glider.wheel_radius_m);
-        let few = p.cs_run(&f, m, r, Minimiser::FewCandidates);
-        let grid = p.cs_run(&f, m, r, Minimiser::FineGrid { points: 200 });
+        let few = cs_run(&car, &f, Minimiser::FewCandidates);
+        let grid = cs_run(&car, &f, Minimiser::FineGrid { points: 200 });
         let gap = few.fuel_j / grid.fuel_j - 1.0;
         assert!(
             gap.abs() < 0.005,
@@ -226,7 +211,6 @@ fn with_a_vanishing_motor_and_pack_cs_approaches_the_conventional_car() {
         "phev.toml",
         "[motor]\npower_scale = 0.001\n[battery]\nseries = 15\nparallel = 1\nmodules = 1\n[electrical]\naccessory_w = 0.0\n",
     );
-    let p = parallel(&hybrid);
     let conventional = variant(
         "hrv.toml",
         &format!(
@@ -240,14 +224,9 @@ fn with_a_vanishing_motor_and_pack_cs_approaches_the_conventional_car() {
         hybrid.test_mass_kg(),
         1e-9,
     );
-    let conv = conventional.evaluate().unwrap();
+    let conv = pevsize::evaluate(&conventional).unwrap();
     for (i, f) in forces(&hybrid).iter().enumerate().skip(1) {
-        let cs = p.cs_run(
-            f,
-            hybrid.test_mass_kg(),
-            hybrid.glider.wheel_radius_m,
-            Minimiser::FewCandidates,
-        );
+        let cs = cs_run(&hybrid, f, Minimiser::FewCandidates);
         let cs_wh_per_km = cs.fuel_j / 3600.0 / (cs.distance_m / 1000.0);
         let conv_wh_per_km = conv.cycles[i].1.fuel.as_ref().unwrap().fuel_wh_per_km;
         assert_rel(f.kinematics().name(), cs_wh_per_km, conv_wh_per_km, 0.02);
@@ -264,7 +243,7 @@ fn with_a_very_large_pack_cd_approaches_the_bev_with_the_same_motor() {
         ),
     );
     let extra =
-        hybrid.test_mass_kg() - 1500.0 - 52.142857142857146 - parallel(&hybrid).battery_mass_kg();
+        hybrid.test_mass_kg() - 1500.0 - 52.142857142857146 - parallel(&hybrid).battery.mass_kg();
     let bev = variant(
         "bev.toml",
         &format!("extra_mass_kg = {extra}\n[transmission]\nratio = {ratio}\nefficiency = 0.95\n[battery]\nparallel = 20\n"),
@@ -275,7 +254,10 @@ fn with_a_very_large_pack_cd_approaches_the_bev_with_the_same_motor() {
         hybrid.test_mass_kg(),
         1e-9,
     );
-    let (h, b) = (hybrid.evaluate().unwrap(), bev.evaluate().unwrap());
+    let (h, b) = (
+        pevsize::evaluate(&hybrid).unwrap(),
+        pevsize::evaluate(&bev).unwrap(),
+    );
     for i in 0..2 {
         let cd = h.cycles[i]
             .1
@@ -299,7 +281,7 @@ fn a_pack_too_small_to_drive_electrically_gives_zero_electric_range() {
         "phev.toml",
         "[battery]\nseries = 1\nparallel = 1\nmodules = 1\n",
     );
-    let report = car.evaluate().unwrap();
+    let report = pevsize::evaluate(&car).unwrap();
     for (name, c) in &report.cycles {
         let h = c.hybrid.as_ref().unwrap();
         assert_eq!(h.electric_range_km, 0.0, "{name}");

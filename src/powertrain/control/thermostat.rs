@@ -3,8 +3,11 @@
 //! and charges at a set power in the gear with the least equivalent fuel;
 //! while off the car is electric, the engine assisting only when it must.
 
-use super::{best_electric, best_over_gears, engine_assist, Controller};
-use crate::powertrain::parallel::{Demand, HybridStep, PackState, Parallel};
+use super::{
+    best_electric, best_over_gears, engine_assist, Controller, HybridStep, SplitConfig, SplitOffer,
+};
+use crate::components::battery::PackState;
+use crate::powertrain::WheelDemand;
 
 /// The thermostat strategy with its on/off state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,11 +25,16 @@ pub struct Thermostat {
 }
 
 impl Thermostat {
-    fn while_on(&self, pt: &Parallel, demand: &Demand, pack: &PackState) -> Option<HybridStep> {
-        best_over_gears(pt, demand, |gs| {
-            let (lo, hi) = pt.engine_torque_range(gs, pack)?;
-            let wanted_nm = gs.input_torque_nm + self.charge_w / gs.speed_radps;
-            let step = pt.hybrid(gs, wanted_nm.clamp(lo, hi))?;
+    fn while_on<O: SplitOffer>(
+        &self,
+        offer: &O,
+        demand: &WheelDemand,
+        pack: &PackState,
+    ) -> Option<HybridStep> {
+        best_over_gears(offer, demand, |c| {
+            let (lo, hi) = offer.engine_torque_range(c, pack)?;
+            let wanted_nm = c.input_torque_nm() + self.charge_w / c.speed_radps();
+            let step = offer.split(c, wanted_nm.clamp(lo, hi))?;
             let cost = step.fuel_w + self.equivalence_factor * pack.chemical_w(step.terminal_w);
             Some((cost, step))
         })
@@ -34,10 +42,10 @@ impl Thermostat {
 }
 
 impl Controller for Thermostat {
-    fn propulsion(
+    fn propulsion<O: SplitOffer>(
         &mut self,
-        pt: &Parallel,
-        demand: &Demand,
+        offer: &O,
+        demand: &WheelDemand,
         pack: &PackState,
         soc: f64,
     ) -> Option<HybridStep> {
@@ -47,10 +55,10 @@ impl Controller for Thermostat {
             self.engine_on = false;
         }
         if self.engine_on {
-            self.while_on(pt, demand, pack)
-                .or_else(|| best_electric(pt, demand, pack))
+            self.while_on(offer, demand, pack)
+                .or_else(|| best_electric(offer, demand, pack))
         } else {
-            best_electric(pt, demand, pack).or_else(|| engine_assist(pt, demand, pack))
+            best_electric(offer, demand, pack).or_else(|| engine_assist(offer, demand, pack))
         }
     }
 }

@@ -1,17 +1,42 @@
-//! Vehicle files (TOML): loading with `extends`, strict keys, validation.
+//! Vehicle files (TOML): loading with `extends`, strict keys, validation,
+//! and the file schema types that build the runtime types.
 //!
-//! A vehicle file is a set of tables (`[glider]`, `[simulation]`, and the
-//! component tables). Unknown keys are rejected; every value is validated
-//! with a message naming the file and the dotted key. A file may say
-//! `extends = "base.toml"` (relative to the file, or absolute): its tables are
-//! merged key by key over the base file's, recursively; chains work and
-//! cycles are an error.
+//! A vehicle file is a set of tables (`[glider]`, `[simulation]`, the
+//! component tables, `[procedure]`, `[requirements]`, `[sweep]`). Unknown
+//! keys are rejected; every value is validated with a message naming the file
+//! and the dotted key. A file may say `extends = "base.toml"` (relative to
+//! the file, or absolute): its tables are merged key by key over the base
+//! file's, recursively; chains work and cycles are an error.
+//!
+//! [`vehicle::VehicleSpec`] is the whole file as written;
+//! [`components`] holds the component tables; [`parameters`] resolves the
+//! dotted paths a sweep varies to typed setters on the spec.
+
+pub mod components;
+pub mod parameters;
+pub mod vehicle;
 
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result};
+use crate::vehicle::Vehicle;
+use vehicle::VehicleSpec;
+
+/// Loads and validates a vehicle file (following `extends`).
+pub fn load_vehicle(path: &Path) -> Result<Vehicle> {
+    let table = load_table(path)?;
+    vehicle_from_table(&file_stem(path), table).map_err(|e| e.in_file(path.display().to_string()))
+}
+
+/// Builds a vehicle from an already merged table (file paths in it, such as
+/// `battery.cell`, resolved as [`load_table`] does); `default_name` is used
+/// when the table has no `name`.
+pub fn vehicle_from_table(default_name: &str, table: toml::Table) -> Result<Vehicle> {
+    let spec: VehicleSpec = from_table(table)?;
+    spec.build(default_name, Some(Path::new(".")))
+}
 
 /// Key naming the base file of a vehicle file.
 pub const EXTENDS_KEY: &str = "extends";
@@ -68,9 +93,26 @@ fn load_chain(path: &Path, visiting: &mut Vec<PathBuf>) -> Result<toml::Table> {
 /// gives them.
 pub const PATH_KEYS: [&[&str]; 1] = [&["battery", "cell"]];
 
-/// Makes the relative paths under [`PATH_KEYS`] relative to `dir` instead,
-/// so that they survive merging tables from files in other folders.
+/// Makes the relative paths under [`PATH_KEYS`] and the cycle files of
+/// `procedure.cycles` relative to `dir` instead, so that they survive merging
+/// tables from files in other folders.
 fn resolve_paths(table: &mut toml::Table, dir: &Path) {
+    resolve_key_paths(table, dir);
+    let cycles = table
+        .get_mut("procedure")
+        .and_then(|p| p.get_mut("cycles"))
+        .and_then(|c| c.as_array_mut());
+    for entry in cycles.into_iter().flatten() {
+        if let Some(toml::Value::String(cycle)) = entry.get_mut("cycle") {
+            let is_file = cycle.parse::<crate::cycle::StandardCycle>().is_err();
+            if is_file && Path::new(cycle.as_str()).is_relative() {
+                *cycle = dir.join(cycle.as_str()).display().to_string();
+            }
+        }
+    }
+}
+
+fn resolve_key_paths(table: &mut toml::Table, dir: &Path) {
     for key in PATH_KEYS {
         let Some((last, parents)) = key.split_last() else {
             continue;

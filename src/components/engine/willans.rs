@@ -1,0 +1,253 @@
+//! Spark-ignition engine: Willans model (MODEL.md §5; Guzzella & Onder,
+//! *Introduction to Modeling and Control of Internal Combustion Engine
+//! Systems*, §2.3; Guzzella & Sciarretta, *Vehicle Propulsion Systems*, §3.2).
+//!
+//! With mean piston speed c_m = S·ω/π, brake mean effective pressure
+//! p_me = 4π·T/V_d and the polynomials e(c_m), p_loss(c_m):
+//!
+//! * fuel mean effective pressure p_ma = (p_me + p_loss)/e, fuel power
+//!   P_f = p_ma·V_d·ω/(4π) = (T + T_loss)·ω/e with T_loss = p_loss·V_d/(4π);
+//! * full load T_max(ω) = (e·p_ma,max − p_loss)·V_d/(4π), optionally capped,
+//!   on [ω_idle, ω_max] and zero outside;
+//! * motoring drag T_drag = −T_loss.
+//!
+//! At a fixed speed the fuel power is affine in torque ([`SpeedPoint`]), which
+//! the cycle solvers and the hybrid's energy management exploit. Scaling a
+//! family to another displacement is the vehicle-file loader's job
+//! (`config`): this type takes the geometry as values.
+
+use std::f64::consts::PI;
+
+use super::{find_peaks, Engine, EnginePeaks, SpeedPoint};
+use crate::components::polynomial::Polynomial;
+use crate::error::{require_positive, Error, Result};
+use crate::units::RADPS_PER_RPM;
+
+/// Willans-model engine (MODEL.md §5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WillansEngine {
+    displacement_m3: f64,
+    stroke_m: f64,
+    idle_speed_radps: f64,
+    max_speed_radps: f64,
+    pma_max_pa: f64,
+    torque_cap_nm: f64,
+    e: Polynomial,
+    p_loss_pa: Polynomial,
+    mass_kg: f64,
+    /// S/π: mean piston speed per rad/s, m.
+    piston_m_per_rad: f64,
+    /// V_d/(4π): torque per mean effective pressure, N·m/Pa.
+    torque_nm_per_pa: f64,
+    peaks: EnginePeaks,
+}
+
+/// Geometry and physical parameters of a Willans engine (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WillansParams {
+    /// Displacement V_d, m³.
+    pub displacement_m3: f64,
+    /// Stroke S, m.
+    pub stroke_m: f64,
+    /// Idle speed, rad/s.
+    pub idle_speed_radps: f64,
+    /// Redline, rad/s.
+    pub max_speed_radps: f64,
+    /// Maximum fuel mean effective pressure p_ma,max, Pa.
+    pub pma_max_pa: f64,
+    /// Declared peak-torque cap, N·m (`f64::INFINITY` for none).
+    pub torque_cap_nm: f64,
+    /// e(c_m), dimensionless, c_m in m/s.
+    pub e: Polynomial,
+    /// p_loss(c_m), Pa, c_m in m/s.
+    pub p_loss_pa: Polynomial,
+    /// Mass, kg.
+    pub mass_kg: f64,
+}
+
+impl WillansEngine {
+    /// Builds and validates an engine; errors name the `[engine]` keys.
+    pub fn new(params: WillansParams) -> Result<Self> {
+        require_positive("engine.displacement_l", params.displacement_m3)?;
+        require_positive("engine.stroke_mm", params.stroke_m)?;
+        require_positive("engine.idle_rpm", params.idle_speed_radps)?;
+        require_positive("engine.pma_max_bar", params.pma_max_pa)?;
+        require_positive("engine.mass_kg", params.mass_kg)?;
+        if params.torque_cap_nm.is_finite() {
+            require_positive("engine.peak_torque_nm", params.torque_cap_nm)?;
+        }
+        if params.max_speed_radps <= params.idle_speed_radps || params.max_speed_radps.is_nan() {
+            return Err(Error::invalid(
+                "engine.redline_rpm",
+                format!(
+                    "redline {:.0} rpm must be above idle {:.0} rpm",
+                    params.max_speed_radps / RADPS_PER_RPM,
+                    params.idle_speed_radps / RADPS_PER_RPM
+                ),
+            ));
+        }
+        let mut engine = WillansEngine {
+            displacement_m3: params.displacement_m3,
+            stroke_m: params.stroke_m,
+            idle_speed_radps: params.idle_speed_radps,
+            max_speed_radps: params.max_speed_radps,
+            pma_max_pa: params.pma_max_pa,
+            torque_cap_nm: params.torque_cap_nm,
+            e: params.e,
+            p_loss_pa: params.p_loss_pa,
+            mass_kg: params.mass_kg,
+            piston_m_per_rad: params.stroke_m / PI,
+            torque_nm_per_pa: params.displacement_m3 / (4.0 * PI),
+            peaks: EnginePeaks::default(),
+        };
+        engine.check_efficiency_polynomial()?;
+        engine.peaks = find_peaks(&engine);
+        if engine.peaks.torque_nm.is_nan() || engine.peaks.torque_nm <= 0.0 {
+            return Err(Error::invalid(
+                "engine.pma_max_bar",
+                "the full-load torque is not positive anywhere between idle and redline",
+            ));
+        }
+        Ok(engine)
+    }
+
+    fn mean_piston_speed_mps(&self, speed_radps: f64) -> f64 {
+        self.piston_m_per_rad * speed_radps
+    }
+
+    fn check_efficiency_polynomial(&self) -> Result<()> {
+        const SAMPLES: usize = 200;
+        let c_max = self.mean_piston_speed_mps(self.max_speed_radps);
+        for i in 0..=SAMPLES {
+            let c = c_max * i as f64 / SAMPLES as f64;
+            let e = self.e.eval(c);
+            if !(e > 0.0 && e < 1.0) {
+                return Err(Error::invalid(
+                    "engine.e",
+                    format!(
+                        "e(c_m) must lie in (0, 1) up to redline; it is {e:.4} at c_m = {c:.2} m/s"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Displacement V_d, m³.
+    pub fn displacement_m3(&self) -> f64 {
+        self.displacement_m3
+    }
+
+    /// Stroke, m.
+    pub fn stroke_m(&self) -> f64 {
+        self.stroke_m
+    }
+}
+
+impl Engine for WillansEngine {
+    type AtSpeed<'a> = SpeedPoint;
+
+    #[inline(always)]
+    fn at_speed(&self, speed_radps: f64) -> SpeedPoint {
+        let c = self.mean_piston_speed_mps(speed_radps);
+        let e = self.e.eval(c);
+        let torque_per_pa = self.torque_nm_per_pa;
+        let p_loss = self.p_loss_pa.eval(c);
+        let in_range = speed_radps >= self.idle_speed_radps && speed_radps <= self.max_speed_radps;
+        let max_torque_nm = if in_range {
+            ((e * self.pma_max_pa - p_loss) * torque_per_pa)
+                .min(self.torque_cap_nm)
+                .max(0.0)
+        } else {
+            0.0
+        };
+        SpeedPoint {
+            speed_radps,
+            max_torque_nm,
+            loss_torque_nm: p_loss * torque_per_pa,
+            fuel_w_per_nm: speed_radps / e,
+        }
+    }
+
+    fn idle_speed_radps(&self) -> f64 {
+        self.idle_speed_radps
+    }
+
+    fn max_speed_radps(&self) -> f64 {
+        self.max_speed_radps
+    }
+
+    fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+
+    fn peaks(&self) -> EnginePeaks {
+        self.peaks
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::components::engine::EngineAtSpeed;
+    use crate::units::{M3_PER_L, PA_PER_BAR};
+
+    /// The Honda R18A on the §5 reference coefficients.
+    pub(crate) fn r18a() -> WillansEngine {
+        WillansEngine::new(WillansParams {
+            displacement_m3: 1.799 * M3_PER_L,
+            stroke_m: 0.0873,
+            idle_speed_radps: 750.0 * RADPS_PER_RPM,
+            max_speed_radps: 6700.0 * RADPS_PER_RPM,
+            pma_max_pa: 32.8 * PA_PER_BAR,
+            torque_cap_nm: f64::INFINITY,
+            e: Polynomial::new("e", vec![0.361, 0.00999, -0.00019]).unwrap(),
+            p_loss_pa: Polynomial::new("p", vec![1.0409e5, 0.0926e5, 0.0049e5]).unwrap(),
+            mass_kg: 101.0,
+        })
+        .unwrap()
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        ((a - b) / b).abs()
+    }
+
+    #[test]
+    fn r18a_peaks_match_model_md() {
+        let p = r18a().peaks();
+        assert!(rel(p.power_w, 112_010.0) < 1e-4, "{}", p.power_w);
+        assert!(rel(p.power_speed_radps / RADPS_PER_RPM, 6700.0) < 1e-9);
+        assert!(rel(p.torque_nm, 172.377) < 1e-5, "{}", p.torque_nm);
+        assert!(rel(p.torque_speed_radps / RADPS_PER_RPM, 3628.31) < 1e-5);
+        assert!(rel(p.efficiency, 0.367100) < 1e-5, "{}", p.efficiency);
+        assert!(rel(p.efficiency_speed_radps / RADPS_PER_RPM, 3628.31) < 1e-4);
+    }
+
+    #[test]
+    fn fuel_power_is_the_willans_formula() {
+        let engine = r18a();
+        let (w, t) = (300.0, 100.0);
+        let c = 0.0873 * w / PI;
+        let e = 0.361 + 0.00999 * c - 0.00019 * c * c;
+        let p_loss = (1.0409 + 0.0926 * c + 0.0049 * c * c) * 1e5;
+        let p_me = 4.0 * PI * t / 1.799e-3;
+        let expected = (p_me + p_loss) / e * 1.799e-3 * w / (4.0 * PI);
+        assert!(rel(engine.fuel_power_w(w, t), expected) < 1e-12);
+        assert!(
+            rel(
+                engine.efficiency(w, t).unwrap(),
+                p_me / ((p_me + p_loss) / e)
+            ) < 1e-12
+        );
+        let line = engine.at_speed(w).fuel_line().unwrap();
+        assert!(rel((t + line.loss_torque_nm) * line.fuel_w_per_nm, expected) < 1e-12);
+    }
+
+    #[test]
+    fn full_load_is_zero_outside_idle_to_redline() {
+        let engine = r18a();
+        assert_eq!(engine.max_torque_nm(700.0 * RADPS_PER_RPM), 0.0);
+        assert!(engine.max_torque_nm(6700.0 * RADPS_PER_RPM) > 0.0);
+        assert_eq!(engine.max_torque_nm(6700.1 * RADPS_PER_RPM), 0.0);
+    }
+}

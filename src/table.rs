@@ -1,10 +1,13 @@
-//! One-dimensional lookup tables: linear interpolation, ends held.
+//! Lookup tables: linear (1-D) and bilinear (2-D) interpolation, ends held.
 //!
-//! For x₀ < x₁ < … < x_{n−1} and values y_i, the table's value at x is
+//! For x₀ < x₁ < … < x_{n−1} and values y_i, a [`Table1D`]'s value at x is
 //! y_i + (y_{i+1} − y_i)·(x − x_i)/(x_{i+1} − x_i) on [x_i, x_{i+1}], y₀ below
 //! x₀ and y_{n−1} above x_{n−1} (held, not extrapolated). Used for the battery
-//! cell tables over state of charge (MODEL.md §11). The axis is validated once
-//! at construction; [`Table1D::eval`] neither allocates nor fails.
+//! cell tables over state of charge (MODEL.md §11). A [`Table2D`] z(x, y) on
+//! a rectangular grid interpolates bilinearly in the cell around (x, y),
+//! each coordinate clamped to its axis (measured engine and motor maps).
+//! Axes are validated once at construction; evaluation neither allocates
+//! nor fails.
 
 use crate::error::{Error, Result};
 
@@ -29,30 +32,13 @@ pub struct Table1D {
 impl Table1D {
     /// Builds a table, naming `field` (the x axis' dotted key) in any error.
     pub fn new(field: &str, x: Vec<f64>, y: Vec<f64>) -> Result<Self> {
-        if x.len() < 2 {
-            return Err(Error::invalid(
-                field,
-                format!("needs at least 2 points, got {}", x.len()),
-            ));
-        }
-        if y.len() != x.len() {
+        if x.len() >= 2 && y.len() != x.len() {
             return Err(Error::invalid(
                 field,
                 format!("has {} axis values but {} table values", x.len(), y.len()),
             ));
         }
-        if let Some(bad) = x.iter().find(|v| !v.is_finite()) {
-            return Err(Error::invalid(
-                field,
-                format!("values must be finite, got {bad}"),
-            ));
-        }
-        if let Some(w) = x.windows(2).find(|w| w[1] <= w[0]) {
-            return Err(Error::invalid(
-                field,
-                format!("values must increase strictly: {} follows {}", w[1], w[0]),
-            ));
-        }
+        check_axis(field, &x)?;
         if let Some(bad) = y.iter().find(|v| !v.is_finite()) {
             return Err(Error::invalid(
                 field,
@@ -73,25 +59,7 @@ impl Table1D {
     /// with one search.
     #[inline]
     pub fn segment(&self, x: f64) -> Segment {
-        let n = self.x.len();
-        if x <= self.x[0] {
-            return Segment {
-                lower: 0,
-                weight: 0.0,
-            };
-        }
-        if x >= self.x[n - 1] {
-            return Segment {
-                lower: n - 2,
-                weight: 1.0,
-            };
-        }
-        let i = self.x.partition_point(|&xi| xi <= x).clamp(1, n - 1);
-        let (x0, x1) = (self.x[i - 1], self.x[i]);
-        Segment {
-            lower: i - 1,
-            weight: (x - x0) / (x1 - x0),
-        }
+        segment_of(&self.x, x)
     }
 
     /// The value at a [`Segment`] of this table's axis (or of an identical one).
@@ -109,6 +77,141 @@ impl Table1D {
     /// The table values, aligned with [`Table1D::x`].
     pub fn y(&self) -> &[f64] {
         &self.y
+    }
+}
+
+/// Checks a table axis: at least two finite, strictly increasing values.
+fn check_axis(field: &str, axis: &[f64]) -> Result<()> {
+    if axis.len() < 2 {
+        return Err(Error::invalid(
+            field,
+            format!("needs at least 2 points, got {}", axis.len()),
+        ));
+    }
+    if let Some(bad) = axis.iter().find(|v| !v.is_finite()) {
+        return Err(Error::invalid(
+            field,
+            format!("values must be finite, got {bad}"),
+        ));
+    }
+    if let Some(w) = axis.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(Error::invalid(
+            field,
+            format!("values must increase strictly: {} follows {}", w[1], w[0]),
+        ));
+    }
+    Ok(())
+}
+
+/// Where `x` falls on a validated `axis`.
+#[inline]
+fn segment_of(axis: &[f64], x: f64) -> Segment {
+    let n = axis.len();
+    if x <= axis[0] {
+        return Segment {
+            lower: 0,
+            weight: 0.0,
+        };
+    }
+    if x >= axis[n - 1] {
+        return Segment {
+            lower: n - 2,
+            weight: 1.0,
+        };
+    }
+    let i = axis.partition_point(|&xi| xi <= x).clamp(1, n - 1);
+    let (x0, x1) = (axis[i - 1], axis[i]);
+    Segment {
+        lower: i - 1,
+        weight: (x - x0) / (x1 - x0),
+    }
+}
+
+/// A validated 2-D table z(x, y) on a rectangular grid: strictly increasing
+/// finite axes of at least two points each, finite values stored row by row
+/// (`z[i·ny + j]` at (x_i, y_j)). Units are those of the caller's axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table2D {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+}
+
+impl Table2D {
+    /// Builds a table; `x_field`, `y_field` and `z_field` name the axes and
+    /// the values in errors.
+    pub fn new(
+        [x_field, y_field, z_field]: [&str; 3],
+        x: Vec<f64>,
+        y: Vec<f64>,
+        z: Vec<f64>,
+    ) -> Result<Self> {
+        check_axis(x_field, &x)?;
+        check_axis(y_field, &y)?;
+        if z.len() != x.len() * y.len() {
+            return Err(Error::invalid(
+                z_field,
+                format!(
+                    "has {} values, the {} × {} grid needs {}",
+                    z.len(),
+                    x.len(),
+                    y.len(),
+                    x.len() * y.len()
+                ),
+            ));
+        }
+        if let Some(bad) = z.iter().find(|v| !v.is_finite()) {
+            return Err(Error::invalid(
+                z_field,
+                format!("table values must be finite, got {bad}"),
+            ));
+        }
+        Ok(Table2D { x, y, z })
+    }
+
+    /// The value at (`x`, `y`): bilinear in its grid cell, each coordinate
+    /// held at its axis' ends. A NaN coordinate gives NaN.
+    #[inline]
+    pub fn eval(&self, x: f64, y: f64) -> f64 {
+        self.value_at(segment_of(&self.x, x), segment_of(&self.y, y))
+    }
+
+    /// The value at segments of the two axes (to share an axis search).
+    #[inline]
+    pub fn value_at(&self, sx: Segment, sy: Segment) -> f64 {
+        let ny = self.y.len();
+        let at = |i: usize, j: usize| self.z[i * ny + j];
+        let (i, j) = (sx.lower, sy.lower);
+        let low = at(i, j) + (at(i, j + 1) - at(i, j)) * sy.weight;
+        let high = at(i + 1, j) + (at(i + 1, j + 1) - at(i + 1, j)) * sy.weight;
+        low + (high - low) * sx.weight
+    }
+
+    /// Where `x` falls on the first axis.
+    #[inline]
+    pub fn x_segment(&self, x: f64) -> Segment {
+        segment_of(&self.x, x)
+    }
+
+    /// Where `y` falls on the second axis.
+    #[inline]
+    pub fn y_segment(&self, y: f64) -> Segment {
+        segment_of(&self.y, y)
+    }
+
+    /// The first axis.
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The second axis.
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The values, row by row (x outer, y inner).
+    pub fn z(&self) -> &[f64] {
+        &self.z
     }
 }
 
@@ -177,5 +280,45 @@ mod tests {
         assert!(nan_x.to_string().contains("finite"), "{nan_x}");
         let inf_y = Table1D::new("t", vec![0.0, 1.0], vec![1.0, f64::INFINITY]).unwrap_err();
         assert!(inf_y.to_string().contains("finite"), "{inf_y}");
+    }
+
+    #[test]
+    fn bilinear_interpolation_is_exact_on_bilinear_functions_and_clamped() {
+        let f = |x: f64, y: f64| 2.0 + 3.0 * x - y + 0.5 * x * y;
+        let (xs, ys) = (vec![0.0, 1.0, 3.0], vec![-1.0, 2.0]);
+        let z = xs
+            .iter()
+            .flat_map(|&x| ys.iter().map(move |&y| f(x, y)))
+            .collect();
+        let t = Table2D::new(["x", "y", "z"], xs, ys, z).unwrap();
+        for (x, y) in [(0.5, 0.0), (2.0, 1.5), (3.0, -1.0), (0.0, 2.0)] {
+            assert!((t.eval(x, y) - f(x, y)).abs() < 1e-12, "({x}, {y})");
+        }
+        assert_eq!(t.eval(-5.0, -9.0), f(0.0, -1.0));
+        assert_eq!(t.eval(9.0, 9.0), f(3.0, 2.0));
+        assert!(t.eval(f64::NAN, 0.0).is_nan());
+    }
+
+    #[test]
+    fn a_2d_table_checks_its_axes_and_shape() {
+        let err = |x: Vec<f64>, y: Vec<f64>, z: Vec<f64>| {
+            Table2D::new(["m.speed", "m.torque", "m.fuel"], x, y, z)
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(err(vec![0.0, 0.0], vec![0.0, 1.0], vec![0.0; 4])
+            .starts_with("m.speed: values must increase"));
+        assert!(
+            err(vec![0.0, 1.0], vec![1.0], vec![0.0; 2]).starts_with("m.torque: needs at least 2")
+        );
+        assert!(
+            err(vec![0.0, 1.0], vec![0.0, 1.0], vec![0.0; 3]).starts_with("m.fuel: has 3 values")
+        );
+        assert!(err(
+            vec![0.0, 1.0],
+            vec![0.0, 1.0],
+            vec![0.0, 1.0, f64::NAN, 0.0]
+        )
+        .contains("finite"));
     }
 }

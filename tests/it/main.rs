@@ -4,6 +4,7 @@
 mod cli;
 mod common;
 mod conventional;
+mod docs;
 mod electric;
 mod files;
 mod hybrid;

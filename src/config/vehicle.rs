@@ -17,6 +17,7 @@ use crate::components::transmission::Transmission;
 use crate::components::Glider;
 use crate::cycle::load_cycle;
 use crate::error::{require_non_negative, require_positive, Error, Result};
+use crate::metrics::{self, Capabilities};
 use crate::powertrain::control::{ControlSettings, Strategy};
 use crate::powertrain::parallel::HybridSettings;
 use crate::powertrain::{
@@ -535,7 +536,35 @@ impl VehicleSpec {
         if let Some(kind) = kind {
             builder = builder.powertrain(self.build_powertrain(kind, &electrical, base_dir)?);
         }
-        Ok(builder.build())
+        let vehicle = builder.build();
+        self.check_requirement_metrics(&vehicle)?;
+        Ok(vehicle)
+    }
+
+    /// Every requirement must bound a metric the vehicle reports.
+    fn check_requirement_metrics(&self, vehicle: &Vehicle) -> Result<()> {
+        let Some(pt) = &vehicle.powertrain else {
+            return Ok(());
+        };
+        let caps = Capabilities::of(pt);
+        let first_check = vehicle.requirements.len() - self.requirements.checks.len();
+        for (i, r) in vehicle.requirements.iter().enumerate().skip(first_check) {
+            if metrics::resolve(&r.metric, caps, &vehicle.procedure).is_none() {
+                let names: Vec<String> = metrics::available(caps, &vehicle.procedure)
+                    .into_iter()
+                    .map(|m| m.name)
+                    .collect();
+                return Err(Error::invalid(
+                    format!("requirements.checks[{}].metric", i - first_check),
+                    format!(
+                        "unknown metric `{}` (this vehicle has: {})",
+                        r.metric,
+                        names.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn build_powertrain(

@@ -220,3 +220,62 @@ fn simulating_a_glider_without_powertrain_is_a_clear_error() {
         "{err}"
     );
 }
+
+#[test]
+fn a_table_the_powertrain_does_not_use_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let hrv = crate::common::vehicle("hrv.toml");
+    let text = format!(
+        "extends = {:?}\n[battery]\ncell = {:?}\nseries = 105\nparallel = 2\n",
+        hrv.display().to_string(),
+        crate::common::vehicle("cells/a123_amp20.toml")
+            .display()
+            .to_string()
+    );
+    write(dir.path(), "stray.toml", &text);
+    let err = pevsize_error(dir.path(), &["simulate", "stray.toml"]);
+    assert!(
+        err.contains(
+            "stray.toml: battery: a conventional powertrain does not use a [battery] table"
+        ),
+        "{err}"
+    );
+    let missing = format!(
+        "extends = {:?}\n[powertrain]\nkind = \"parallel\"\n",
+        hrv.display().to_string()
+    );
+    write(dir.path(), "missing.toml", &missing);
+    let err = pevsize_error(dir.path(), &["simulate", "missing.toml"]);
+    assert!(
+        err.contains("missing.toml: motor: a parallel powertrain needs a [motor] table"),
+        "{err}"
+    );
+    let checks = format!(
+        "extends = {:?}\n[requirements]\nchecks = [{{ metric = \"mpg\", min = 30 }}]\n",
+        crate::common::vehicle("bev.toml").display().to_string()
+    );
+    write(dir.path(), "checks.toml", &checks);
+    let err = pevsize_error(dir.path(), &["simulate", "checks.toml"]);
+    assert!(
+        err.contains("requirements.checks[0].metric: unknown metric `mpg`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_file_without_a_powertrain_kind_is_read_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(crate::common::vehicle("hrv.toml"))
+        .unwrap()
+        .replace("[powertrain]\nkind = \"conventional\"\n", "");
+    write(dir.path(), "old.toml", &text);
+    let out = crate::common::pevsize(dir.path(), &["simulate", "old.toml", "--format", "json"]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        stderr.contains(
+            "warning: the file has no [powertrain] table: read as `kind = \"conventional\"`"
+        ),
+        "{stderr}"
+    );
+}

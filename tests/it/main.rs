@@ -9,5 +9,6 @@ mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod seams;
 mod sweep;
 mod wheels_golden;

@@ -361,3 +361,48 @@ axes = [
         "{front}"
     );
 }
+
+#[test]
+fn a_sweep_under_a_custom_procedure_constrains_any_metric() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("city_highway.toml");
+    let text = format!(
+        "extends = {:?}\n\n[procedure]\ncycles = [{{ cycle = \"udds\", weight = 0.55 }}, {{ cycle = \"hwfet\", weight = 0.45 }}]\n\n\
+         [requirements]\nchecks = [{{ metric = \"mpg\", min = 22.5 }}]\n\n[sweep]\n\
+         objectives = [\"fuel_wh_per_km\", \"accel_0_60_mph_s\"]\n\
+         constraints = [\"mpg\", {{ metric = \"mpg_hwfet\", min = 25.0 }}]\n\
+         axes = [{{ path = \"engine.displacement_l\", values = [1.0, 1.4, 1.8, 2.4] }}, {{ path = \"transmission.final_drive\", values = [3.5, 4.7] }}]\n",
+        vehicle("hrv.toml").display().to_string()
+    );
+    fs::write(&path, text).unwrap();
+    run_ok(
+        tmp.path(),
+        &["sweep", path.to_str().unwrap(), "-o", "out", "--all"],
+    );
+    let all = read(tmp.path().join("out/all.csv"));
+    let header: Vec<&str> = all.lines().next().unwrap().split(',').collect();
+    assert!(
+        header.contains(&"req_mpg") && header.contains(&"req_mpg_hwfet"),
+        "{header:?}"
+    );
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (mpg, feasible, req) = (col("mpg"), col("feasible"), col("req_mpg"));
+    let mut feasible_count = 0;
+    for line in all.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let value: f64 = f[mpg].parse().unwrap();
+        assert_eq!(f[req] == "pass", value >= 22.5, "{line}");
+        if f[feasible] == "true" {
+            feasible_count += 1;
+            assert!(value >= 22.5, "{line}");
+        }
+    }
+    assert!(feasible_count > 0 && feasible_count < 8, "{all}");
+    // The weighted figures are the 55/45 weighting of the two cycles.
+    let car = pevsize::Vehicle::from_file(&path).unwrap();
+    let report = pevsize::evaluate(&car).unwrap();
+    let (udds, hwfet) = (&report.cycles[0].1, &report.cycles[1].1);
+    let weighted = report.weighted.as_ref().unwrap();
+    let by_hand = 0.55 * udds.energy_wh_per_km + 0.45 * hwfet.energy_wh_per_km;
+    assert!((weighted.energy_wh_per_km - by_hand).abs() < 1e-9 * by_hand);
+}

@@ -21,7 +21,8 @@ pub struct MapArgs {
     /// Number of speeds in the grid (plus the peak speeds).
     #[arg(long, default_value_t = 60)]
     speeds: usize,
-    /// Map a hybrid's motor instead of its engine.
+    /// Map the motor (of a hybrid: instead of its engine); an error for a
+    /// car without a motor.
     #[arg(long)]
     motor: bool,
     /// Number of torque levels per speed, the last at full load.
@@ -58,6 +59,12 @@ fn rows(points: &[MapPoint]) -> Vec<Vec<String>> {
 pub fn run(args: &MapArgs) -> anyhow::Result<String> {
     let vehicle = Vehicle::from_file(&args.vehicle)?;
     let points = match &vehicle.powertrain {
+        Powertrain::Conventional(_) if args.motor => {
+            bail!(
+                "{}: --motor: the vehicle has no motor",
+                args.vehicle.display()
+            )
+        }
         Powertrain::Conventional(c) => efficiency_map(&c.engine, args.speeds, args.torques),
         Powertrain::Electric(e) => efficiency_map(&e.motor, args.speeds, args.torques),
         Powertrain::Parallel(p) if args.motor => {

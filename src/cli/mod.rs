@@ -6,6 +6,7 @@ mod cycles;
 mod map;
 mod output;
 mod simulate;
+mod slurm;
 mod sweep;
 mod wheels;
 
@@ -40,6 +41,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the outputs of `sweep --shard K/N` into the front of their union.
     Merge(sweep::MergeArgs),
+    /// Write (and submit) a sweep as a Slurm job array plus a dependent merge.
+    Slurm(slurm::SlurmArgs),
 }
 
 /// Runs the CLI and maps the outcome to an exit code.
@@ -52,6 +55,7 @@ pub fn main() -> ExitCode {
         Command::Map(a) => map::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Merge(a) => sweep::merge(&a),
+        Command::Slurm(a) => slurm::run(&a),
     }
     .and_then(|text| write_stdout(&text));
     match result {

@@ -61,6 +61,30 @@ pub fn exact(value: f64) -> String {
     value.to_string()
 }
 
+/// Name prefix of our temporary files: a file left by a killed run is
+/// recognisably ours (see [`remove_stray_temp_files`]).
+pub const TEMP_PREFIX: &str = ".pevsize-tmp-";
+
+/// A temporary file in `dir`, named `TEMP_PREFIX…`, removed when dropped.
+pub fn temp_file_in(dir: &std::path::Path) -> std::io::Result<tempfile::NamedTempFile> {
+    tempfile::Builder::new()
+        .prefix(TEMP_PREFIX)
+        .tempfile_in(dir)
+}
+
+/// Removes the temporary files of ours that a killed run (`kill -9`) left
+/// in `dir`. Two runs into one folder at once are not supported.
+pub fn remove_stray_temp_files(dir: &std::path::Path) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let ours = entry.file_name().to_string_lossy().starts_with(TEMP_PREFIX);
+        if ours && entry.file_type()?.is_file() {
+            std::fs::remove_file(entry.path())?;
+        }
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same folder and a
 /// rename, so that no half-written file is ever left at `path`.
 pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -68,7 +92,7 @@ pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
-    let mut temp = tempfile::NamedTempFile::new_in(dir)?;
+    let mut temp = temp_file_in(dir)?;
     std::io::Write::write_all(&mut temp, bytes)?;
     temp.persist(path).map_err(|e| e.error)?;
     Ok(())

@@ -2,23 +2,29 @@
 //! `pevsize merge` (shard outputs into the front of their union).
 //!
 //! Output folder: `-o DIR`, by default `sweep-out/<file stem>/` in the
-//! vehicle file's folder (`sweep-out/<file stem>.shard-K-of-N/` for a
-//! shard). It receives `front.csv`, `summary.json` and, with `--all`,
-//! `all.csv`, each written to a temporary file in the same folder and renamed
-//! into place, so that an interrupted run (Ctrl-C) leaves no half-written
-//! file.
+//! vehicle file's folder; a shard K of N writes into its subfolder
+//! `shard-K-of-N/`, so that `merge DIR/shard-* -o DIR` finds every shard
+//! and puts the merged front where the unsharded run would. The folder
+//! receives `front.csv`, `all.csv` (with `--all`) and, last, `summary.json`,
+//! each written to a temporary file (`.pevsize-tmp-…`) in the same folder
+//! and renamed into place. A run first removes the folder's old
+//! `summary.json` and the temporary files a killed run left, so a folder is
+//! complete exactly when it has a `summary.json`. Ctrl-C and SIGTERM stop
+//! the run and remove its temporary files.
 
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::{csv_text, json_text, write_atomically};
+use super::output::{csv_text, json_text, remove_stray_temp_files, temp_file_in, write_atomically};
 use pevsize::sweep::output::{self, Columns, DesignRow, ShardFront};
+use pevsize::sweep::shards::Coverage;
 use pevsize::sweep::{FrontKind, Observer, Outcome, Shard, Summary, Sweep};
 
 /// Arguments of `pevsize sweep`.
@@ -32,9 +38,11 @@ pub struct SweepArgs {
     /// Worker threads [default: one per core].
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
-    /// Evaluate only shard K of N (0 <= K < N): a contiguous design_id range.
-    #[arg(long, value_name = "K/N")]
-    shard: Option<Shard>,
+    /// Evaluate only shard K of N (0 <= K < N), a contiguous design_id
+    /// range, into DIR/shard-K-of-N/; `auto`: K and N of this Slurm
+    /// job-array task.
+    #[arg(long, value_name = "K/N|auto")]
+    shard: Option<ShardArg>,
     /// Also write every design's row to all.csv.
     #[arg(long)]
     all: bool,
@@ -43,7 +51,7 @@ pub struct SweepArgs {
 /// Arguments of `pevsize merge`.
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
-    /// Output folders of the N shards of one grid.
+    /// Output folders of the N shards of one grid (`DIR/shard-*`).
     #[arg(required = true, value_name = "DIR")]
     dirs: Vec<PathBuf>,
     /// Folder for the merged front.csv and summary.json.
@@ -54,6 +62,41 @@ pub struct MergeArgs {
 const FRONT: &str = "front.csv";
 const SUMMARY: &str = "summary.json";
 const ALL: &str = "all.csv";
+
+/// The `--shard` value: `K/N`, or `auto` for a Slurm job-array task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ShardArg {
+    /// K and N from the job array (`SLURM_ARRAY_TASK_ID`, …).
+    Auto,
+    /// K and N as given.
+    Fixed(Shard),
+}
+
+impl FromStr for ShardArg {
+    type Err = pevsize::Error;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        match text {
+            "auto" => Ok(ShardArg::Auto),
+            _ => text.parse().map(ShardArg::Fixed),
+        }
+    }
+}
+
+impl ShardArg {
+    /// The shard, reading the Slurm variables for `auto`.
+    fn resolve(self) -> pevsize::Result<Shard> {
+        match self {
+            ShardArg::Auto => Shard::from_slurm(|name| std::env::var(name).ok()),
+            ShardArg::Fixed(shard) => Ok(shard),
+        }
+    }
+}
+
+/// The subfolder of shard K of N in a sweep's folder: `shard-K-of-N`.
+pub fn shard_folder(shard: Shard) -> String {
+    format!("shard-{}-of-{}", shard.index, shard.count)
+}
 
 /// Progress bar (on a terminal only) and the Ctrl-C flag.
 struct Progress {
@@ -93,12 +136,16 @@ impl Progress {
 /// Runs the sweep (or one shard of it) and writes its outputs.
 pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     let sweep = Sweep::from_file(&args.vehicle)?;
-    let shard = args.shard.unwrap_or(Shard::WHOLE);
-    let out = args
+    let shard = args.shard.map(ShardArg::resolve).transpose()?;
+    let mut out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&args.vehicle, shard));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+        .unwrap_or_else(|| default_out(&args.vehicle));
+    if let Some(shard) = shard {
+        out.push(shard_folder(shard));
+    }
+    let shard = shard.unwrap_or(Shard::WHOLE);
+    prepare_out(&out)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -118,17 +165,25 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     Ok(summary_line(&outcome.summary, &out))
 }
 
-/// `sweep-out/<stem>/` (or `sweep-out/<stem>.shard-K-of-N/`) in the
-/// vehicle file's folder.
-fn default_out(vehicle: &Path, shard: Shard) -> PathBuf {
+/// `sweep-out/<stem>/` in the vehicle file's folder.
+pub fn default_out(vehicle: &Path) -> PathBuf {
     let stem = pevsize::config::file_stem(vehicle);
-    let name = if shard == Shard::WHOLE {
-        stem
-    } else {
-        format!("{stem}.shard-{}-of-{}", shard.index, shard.count)
-    };
     let dir = vehicle.parent().unwrap_or(Path::new(""));
-    dir.join("sweep-out").join(name)
+    dir.join("sweep-out").join(stem)
+}
+
+/// Creates the output folder and removes what a killed run may have left
+/// in it (our temporary files) and an earlier run's `summary.json`: the
+/// folder is complete again only when this run writes its own.
+fn prepare_out(out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    remove_stray_temp_files(out).with_context(|| format!("cannot clean up {}", out.display()))?;
+    match std::fs::remove_file(out.join(SUMMARY)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(e).with_context(|| format!("cannot remove {}", out.join(SUMMARY).display()))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The run with every row streamed to a temporary file, renamed to
@@ -140,8 +195,7 @@ fn run_with_all(
     header: &[String],
     out: &Path,
 ) -> anyhow::Result<Outcome> {
-    let temp = tempfile::NamedTempFile::new_in(out)
-        .with_context(|| format!("cannot write in {}", out.display()))?;
+    let temp = temp_file_in(out).with_context(|| format!("cannot write in {}", out.display()))?;
     let mut writer = csv::Writer::from_writer(BufWriter::new(temp.as_file()));
     writer.write_record(header)?;
     let mut sink = |row: &DesignRow| {
@@ -171,15 +225,19 @@ fn write_outputs(out: &Path, header: &[String], outcome: &Outcome) -> anyhow::Re
         .with_context(|| format!("cannot write {}", out.join(SUMMARY).display()))
 }
 
-/// `N designs, F feasible, P on the front, D designs/s -> DIR/front.csv`,
-/// plus a plain statement when no design is feasible.
+/// `N designs, F feasible, P on the front, D designs/s -> DIR/front.csv`
+/// (for a merge `C CPU-s in S shards` instead of the rate), plus a plain
+/// statement when no design is feasible.
 fn summary_line(s: &Summary, out: &Path) -> String {
+    let speed = match s.designs_per_s {
+        Some(rate) => format!("{rate:.0} designs/s"),
+        None => format!("{:.1} CPU-s in {} shards", s.cpu_time_s, s.merged_shards),
+    };
     let mut line = format!(
-        "{} designs, {} feasible, {} on the front, {:.0} designs/s -> {}\n",
+        "{} designs, {} feasible, {} on the front, {speed} -> {}\n",
         s.designs_evaluated,
         s.designs_feasible,
         s.designs_on_front,
-        s.designs_per_s,
         out.join(FRONT).display()
     );
     if s.front == FrontKind::LeastViolation {
@@ -199,30 +257,141 @@ fn summary_line(s: &Summary, out: &Path) -> String {
     line
 }
 
-/// Merges shard outputs into the front of their union.
+/// Merges shard outputs into the front of their union. A folder without
+/// `summary.json` is an unfinished shard; when shards are missing the
+/// error names them and the command that reruns only those.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<String> {
+    refuse_output_among_inputs(args)?;
     let mut header: Option<Vec<String>> = None;
-    let mut parts = Vec::new();
+    let (mut parts, mut unfinished) = (Vec::new(), Vec::new());
     for dir in &args.dirs {
+        if !dir.is_dir() {
+            bail!("{}: no such folder", dir.display());
+        }
+        if !dir.join(SUMMARY).is_file() {
+            unfinished.push(dir.display().to_string());
+            continue;
+        }
         let (part_header, part) = read_shard(dir).with_context(|| format!("{}", dir.display()))?;
         match &header {
             Some(h) if *h != part_header => bail!(
                 "{}: front.csv has other columns than {}",
                 dir.display(),
-                args.dirs[0].display()
+                parts
+                    .first()
+                    .map_or(String::new(), |p: &ShardFront| p.source.clone())
             ),
             Some(_) => {}
             None => header = Some(part_header),
         }
         parts.push(part);
     }
+    check_coverage(&parts, &unfinished, &args.dirs)?;
     let (front, summary) = output::merge(parts)?;
     let header = header.unwrap_or_default();
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    prepare_out(&args.out)?;
     let outcome = Outcome { front, summary };
     write_outputs(&args.out, &header, &outcome)?;
-    Ok(summary_line(&outcome.summary, &args.out))
+    let mut text = summary_line(&outcome.summary, &args.out);
+    for dir in unfinished {
+        text.push_str(&format!(
+            "ignored {dir}: no {SUMMARY} (an unfinished run)\n"
+        ));
+    }
+    Ok(text)
+}
+
+/// `merge s0 s1 -o s0` would overwrite a shard: refused.
+fn refuse_output_among_inputs(args: &MergeArgs) -> anyhow::Result<()> {
+    let Ok(out) = args.out.canonicalize() else {
+        return Ok(());
+    };
+    match args
+        .dirs
+        .iter()
+        .find(|d| d.canonicalize().ok() == Some(out.clone()))
+    {
+        Some(dir) => bail!(
+            "-o {}: is the shard folder {} being merged; write the merge to another folder",
+            args.out.display(),
+            dir.display()
+        ),
+        None => Ok(()),
+    }
+}
+
+/// Fails, naming every missing and duplicated shard, the unfinished
+/// folders and the rerun command, unless each shard is there once.
+fn check_coverage(
+    parts: &[ShardFront],
+    unfinished: &[String],
+    dirs: &[PathBuf],
+) -> anyhow::Result<()> {
+    if parts.is_empty() {
+        bail!(
+            "no finished shard: no folder has a {SUMMARY} ({})",
+            some_of(unfinished)
+        );
+    }
+    let coverage = Coverage::of(parts)?;
+    if coverage.is_complete() {
+        return Ok(());
+    }
+    let mut message = coverage.to_string();
+    if !unfinished.is_empty() {
+        message.push_str(&format!(
+            " ({} without {SUMMARY}: still running, or stopped before the end)",
+            some_of(unfinished)
+        ));
+    }
+    if !coverage.missing.is_empty() {
+        message.push_str(&format!(
+            "; {}, then merge again",
+            rerun_hint(&coverage, dirs)
+        ));
+    }
+    bail!(message)
+}
+
+/// The first few names, and how many more.
+fn some_of(names: &[String]) -> String {
+    const SHOWN: usize = 4;
+    let mut text = names[..names.len().min(SHOWN)].join(", ");
+    if names.len() > SHOWN {
+        text.push_str(&format!(" and {} more", names.len() - SHOWN));
+    }
+    text
+}
+
+/// The command that reruns the missing shards: `sbatch --array=… DIR/sweep.sbatch`
+/// when the shard folders are in one folder with that script, else the
+/// `pevsize sweep` form.
+fn rerun_hint(coverage: &Coverage, dirs: &[PathBuf]) -> String {
+    let list = coverage.missing_list();
+    let parents: Vec<Option<PathBuf>> = dirs
+        .iter()
+        .map(|d| {
+            d.canonicalize()
+                .ok()
+                .and_then(|d| d.parent().map(Path::to_path_buf))
+        })
+        .collect();
+    let script = match parents.first() {
+        Some(Some(parent)) if parents.iter().all(|p| p.as_ref() == Some(parent)) => {
+            Some(parent.join(super::slurm::SWEEP_SCRIPT)).filter(|s| s.is_file())
+        }
+        _ => None,
+    };
+    match script {
+        Some(script) => format!(
+            "rerun with `sbatch --array={list} {}`",
+            super::slurm::shell_word(&script.display().to_string())
+        ),
+        None => format!(
+            "rerun with `pevsize sweep VEHICLE.toml --shard K/{} -o DIR` for K in {list}",
+            coverage.count
+        ),
+    }
 }
 
 fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
@@ -234,8 +403,11 @@ fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
     let mut reader = csv::Reader::from_reader(file);
     let header: Vec<String> = reader.headers()?.iter().map(String::from).collect();
     let columns = Columns::find(&header, &summary.objectives)?;
+    // One row more than the summary says is enough to see a mismatch.
+    let most = summary.designs_on_front.saturating_add(1);
     let rows = reader
         .records()
+        .take(usize::try_from(most).unwrap_or(usize::MAX))
         .map(|r| Ok(columns.row(r?.iter().map(String::from).collect())?))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let source = dir.display().to_string();

@@ -15,7 +15,8 @@
 //!
 //! [`grid`] parses the axes and numbers the designs, [`metrics`] names what
 //! can be minimised, [`pareto`] filters fronts, [`run`] evaluates a shard in
-//! parallel and [`output`] writes and merges the CSV rows.
+//! parallel, [`output`] writes and merges the CSV rows and [`shards`] finds
+//! a Slurm task's shard and checks that a merge has every shard.
 //!
 //! ```no_run
 //! use pevsize::sweep::{Shard, Sweep};
@@ -30,6 +31,7 @@ pub mod metrics;
 pub mod output;
 pub mod pareto;
 pub mod run;
+pub mod shards;
 
 use std::path::Path;
 

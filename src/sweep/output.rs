@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::pareto::{objective_key, Candidate};
 use super::run::Tally;
+use super::shards::{self, cell_number, quoted, Coverage};
 use super::{Shard, Sweep};
 use crate::error::{Error, Result};
 use crate::metrics::REQUIREMENT_NAMES;
@@ -75,9 +76,11 @@ pub fn number_text(value: Option<f64>) -> String {
 pub struct Columns {
     width: usize,
     design_id: usize,
-    objectives: Vec<usize>,
+    objectives: Vec<(usize, String)>,
     violation: usize,
     feasible: usize,
+    /// Every numeric column but `design_id`: swept fields and metrics.
+    numbers: Vec<(usize, String)>,
 }
 
 impl Columns {
@@ -89,42 +92,83 @@ impl Columns {
                 .position(|h| h == name)
                 .ok_or_else(|| Error::invalid("front.csv", format!("has no `{name}` column")))
         };
+        let numbers = header
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, h)| {
+                !h.starts_with("req_")
+                    && ![TOTAL_VIOLATION, FEASIBLE, FAILURE].contains(&h.as_str())
+            })
+            .map(|(i, h)| (i, h.clone()))
+            .collect();
         Ok(Columns {
             width: header.len(),
             design_id: at(DESIGN_ID)?,
-            objectives: objectives.iter().map(|o| at(o)).collect::<Result<_>>()?,
+            objectives: objectives
+                .iter()
+                .map(|o| Ok((at(o)?, o.clone())))
+                .collect::<Result<_>>()?,
             violation: at(TOTAL_VIOLATION)?,
             feasible: at(FEASIBLE)?,
+            numbers,
         })
     }
 
-    /// The design of a CSV record read back from a front file.
+    /// The design of a CSV record read back from a front file. Every
+    /// number must be empty or finite (`total_violation` may be `inf`), and
+    /// `feasible` `true` or `false`.
     pub fn row(&self, record: Vec<String>) -> Result<DesignRow> {
-        let bad = |what: &str| Error::invalid("front.csv", format!("bad {what} in row {record:?}"));
         if record.len() != self.width {
-            return Err(bad("number of fields"));
+            return Err(Error::invalid(
+                "front.csv",
+                format!(
+                    "a row has {} fields, the header {}",
+                    record.len(),
+                    self.width
+                ),
+            ));
         }
-        let design_id = record[self.design_id].parse().map_err(|_| bad(DESIGN_ID))?;
-        let number = |i: usize| -> Result<Option<f64>> {
-            match record[i].as_str() {
-                "" => Ok(None),
-                text => text
-                    .parse()
-                    .map(Some)
-                    .map_err(|_| bad(&format!("number `{text}`"))),
-            }
+        let text = |i: usize| record[i].as_str();
+        let design_id = text(self.design_id).parse().map_err(|_| {
+            Error::invalid(
+                "front.csv",
+                format!(
+                    "design_id {} is not a design number",
+                    quoted(text(self.design_id))
+                ),
+            )
+        })?;
+        let bad = |column: &str, problem: String| {
+            Error::invalid(format!("front.csv: design {design_id}: {column}"), problem)
         };
+        for (i, name) in &self.numbers {
+            cell_number(text(*i), false).map_err(|p| bad(name, p))?;
+        }
         let objectives = self
             .objectives
             .iter()
-            .map(|&i| number(i).map(objective_key))
+            .map(|(i, name)| {
+                let value = cell_number(text(*i), false).map_err(|p| bad(name, p))?;
+                Ok(objective_key(value))
+            })
             .collect::<Result<_>>()?;
-        let violation = objective_key(number(self.violation)?);
-        let feasible = record[self.feasible] == "true";
+        let violation =
+            cell_number(text(self.violation), true).map_err(|p| bad(TOTAL_VIOLATION, p))?;
+        let feasible = match text(self.feasible) {
+            "true" => true,
+            "false" => false,
+            other => {
+                return Err(bad(
+                    FEASIBLE,
+                    format!("{} is neither true nor false", quoted(other)),
+                ))
+            }
+        };
         Ok(DesignRow {
             design_id,
             objectives,
-            violation,
+            violation: objective_key(violation),
             feasible,
             record,
         })
@@ -197,10 +241,14 @@ pub struct Summary {
     pub objectives: Vec<String>,
     /// Requirement names used as constraints.
     pub constraints: Vec<String>,
-    /// Wall time, s (summed over the shards of a merge).
-    pub wall_time_s: f64,
-    /// Designs evaluated per second of wall time.
-    pub designs_per_s: f64,
+    /// Wall time of a run, s (`None` for a merge: its shards ran apart).
+    pub wall_time_s: Option<f64>,
+    /// Designs evaluated per second of a run's wall time (`None` for a
+    /// merge).
+    pub designs_per_s: Option<f64>,
+    /// Processor time, CPU-seconds: a run's wall time × its worker threads,
+    /// summed over the shards of a merge.
+    pub cpu_time_s: f64,
 }
 
 /// One shard's output, read back for a merge.
@@ -215,62 +263,27 @@ pub struct ShardFront {
 }
 
 /// The front of the union of all N shards of one grid, with a summary whose
-/// counts (and wall time) are the shards' sums. Fails unless every shard
-/// 0..N of the same grid hash is given exactly once.
+/// counts (and CPU time) are the shards' sums. Fails unless every shard
+/// 0..N of the same grid hash is given exactly once, each with a front
+/// consistent with its summary.
 pub fn merge(parts: Vec<ShardFront>) -> Result<(Vec<DesignRow>, Summary)> {
-    let first = parts
-        .first()
-        .ok_or_else(|| Error::invalid("shards", "no shard outputs given"))?
-        .summary
-        .clone();
-    check_shards(&parts, &first)?;
+    check_shards(&parts)?;
+    let first = parts[0].summary.clone();
     let merged_shards = parts.len() as u64;
-    let (mut tally, mut wall_time_s) = (Tally::new(false), 0.0);
+    let (mut tally, mut cpu_time_s) = (Tally::new(false), 0.0);
     for part in parts {
-        wall_time_s += part.summary.wall_time_s;
+        cpu_time_s += part.summary.cpu_time_s;
         tally = tally.merge(Tally::from_shard(part.summary, part.rows));
     }
-    let (front, mut summary) = tally.finish(first, wall_time_s);
+    let (front, mut summary) = tally.finish(first, None, cpu_time_s);
     summary.merged_shards = merged_shards;
     Ok((front, summary))
 }
 
-fn check_shards(parts: &[ShardFront], first: &Summary) -> Result<()> {
-    let count = first.shard.count;
-    let mut seen: Vec<Option<&str>> = vec![None; count as usize];
-    for part in parts {
-        let s = &part.summary;
-        if s.grid_hash != first.grid_hash {
-            return Err(Error::invalid(
-                "grid_hash",
-                format!(
-                    "{} is a shard of another grid ({}) than {} ({})",
-                    part.source, s.grid_hash, parts[0].source, first.grid_hash
-                ),
-            ));
-        }
-        if s.shard.count != count || s.shard.index >= count {
-            return Err(Error::invalid(
-                "shard",
-                format!("{} is shard {}, not one of {count}", part.source, s.shard),
-            ));
-        }
-        let slot = &mut seen[s.shard.index as usize];
-        if let Some(other) = slot.replace(&part.source) {
-            return Err(Error::invalid(
-                "shard",
-                format!(
-                    "shard {} is given twice: {other} and {}",
-                    s.shard, part.source
-                ),
-            ));
-        }
+fn check_shards(parts: &[ShardFront]) -> Result<()> {
+    let coverage = Coverage::of(parts)?;
+    if !coverage.is_complete() {
+        return Err(Error::invalid("shard", coverage.to_string()));
     }
-    match seen.iter().position(Option::is_none) {
-        Some(missing) => Err(Error::invalid(
-            "shard",
-            format!("shard {missing}/{count} is missing"),
-        )),
-        None => Ok(()),
-    }
+    parts.iter().try_for_each(shards::check_rows)
 }

@@ -86,7 +86,9 @@ impl Sweep {
             next = end;
         }
         let first = self.summary_template(shard);
-        let (front, summary) = total.finish(first, start.elapsed().as_secs_f64());
+        let wall_time_s = start.elapsed().as_secs_f64();
+        let cpu_time_s = wall_time_s * rayon::current_num_threads() as f64;
+        let (front, summary) = total.finish(first, Some(wall_time_s), cpu_time_s);
         Ok(Outcome { front, summary })
     }
 
@@ -237,8 +239,9 @@ impl Sweep {
             failures: BTreeMap::new(),
             objectives: self.objective_names(),
             constraints: self.constraints.clone(),
-            wall_time_s: 0.0,
-            designs_per_s: 0.0,
+            wall_time_s: None,
+            designs_per_s: None,
+            cpu_time_s: 0.0,
         }
     }
 }
@@ -349,8 +352,14 @@ impl Tally {
         tally
     }
 
-    /// The front and the summary (`template` gives the fixed fields).
-    pub(super) fn finish(self, template: Summary, wall_time_s: f64) -> (Vec<DesignRow>, Summary) {
+    /// The front and the summary (`template` gives the fixed fields; the
+    /// wall time is a run's, `None` for a merge).
+    pub(super) fn finish(
+        self,
+        template: Summary,
+        wall_time_s: Option<f64>,
+        cpu_time_s: f64,
+    ) -> (Vec<DesignRow>, Summary) {
         let (kind, least_violation, front) = match self.least {
             _ if self.feasible > 0 => (FrontKind::Feasible, None, self.front.finish()),
             Some((v, builder)) => (FrontKind::LeastViolation, Some(v), builder.finish()),
@@ -365,7 +374,8 @@ impl Tally {
             least_violation,
             failures: self.failures,
             wall_time_s,
-            designs_per_s: self.designs as f64 / wall_time_s.max(1e-9),
+            designs_per_s: wall_time_s.map(|t| self.designs as f64 / t.max(1e-9)),
+            cpu_time_s,
             ..template
         };
         (front, summary)

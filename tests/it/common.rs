@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests.
 
+use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -77,4 +78,37 @@ pub fn pevsize_error(dir: &Path, args: &[&str]) -> String {
         "one line, no backtrace: {stderr}"
     );
     stderr
+}
+
+/// A vehicle file in `dir` extending a shipped one with a `[sweep]` table.
+pub fn sweep_file(dir: &Path, name: &str, base: &str, sweep: &str) -> PathBuf {
+    let path = dir.join(name);
+    let text = format!(
+        "extends = {:?}\n\n[sweep]\n{sweep}\n",
+        vehicle(base).display().to_string()
+    );
+    fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs `pevsize` in `dir`, asserting success; returns stdout.
+#[track_caller]
+pub fn run_ok(dir: &Path, args: &[&str]) -> String {
+    let out = pevsize(dir, args);
+    assert!(
+        out.status.success(),
+        "pevsize {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// A file's text (panics naming the file).
+pub fn read(path: PathBuf) -> String {
+    fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The `summary.json` of a sweep folder.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&read(dir.join("summary.json"))).unwrap()
 }

@@ -364,6 +364,17 @@ fn the_engine_map_peak_efficiency_matches_model_md_5() {
 }
 
 #[test]
+fn map_motor_of_a_car_without_a_motor_is_an_error_not_the_engine_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let hrv = vehicle("hrv.toml");
+    let err = crate::common::pevsize_error(dir.path(), &["map", hrv.to_str().unwrap(), "--motor"]);
+    assert!(
+        err.contains("hrv.toml: --motor: the vehicle has no motor"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_trace_has_one_row_per_step_with_units_in_the_header() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("trace.csv");

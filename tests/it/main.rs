@@ -8,5 +8,8 @@ mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod merge;
+mod signals;
+mod slurm;
 mod sweep;
 mod wheels_golden;

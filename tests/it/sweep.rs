@@ -3,50 +3,19 @@
 //! least-violation front, and one-line errors for bad sweeps.
 
 use std::fs;
-use std::path::{Path, PathBuf};
 
 use pevsize::sweep::{AxisValues, Sweep};
 
-use crate::common::{pevsize, pevsize_error, vehicle};
-
-/// A vehicle file in `dir` extending a shipped one with a `[sweep]` table.
-fn sweep_file(dir: &Path, name: &str, base: &str, sweep: &str) -> PathBuf {
-    let path = dir.join(name);
-    let text = format!(
-        "extends = {:?}\n\n[sweep]\n{sweep}\n",
-        vehicle(base).display().to_string()
-    );
-    fs::write(&path, text).unwrap();
-    path
-}
+use crate::common::{pevsize_error, read, run_ok, summary, sweep_file, vehicle};
 
 /// 3 × 2 × 2 = 12 HR-V designs.
-const SMALL_HRV: &str = r#"objectives = ["energy_wh_per_km", "accel_0_60_mph_s"]
+pub const SMALL_HRV: &str = r#"objectives = ["energy_wh_per_km", "accel_0_60_mph_s"]
 constraints = ["top_speed_kph", "accel_0_60_mph_s", "sustained_grade_pct"]
 axes = [
   { path = "engine.displacement_l", values = [1.2, 1.6, 2.0] },
   { path = "transmission.final_drive", from = 4.0, to = 4.7, step = 0.7 },
   { path = "transmission.ratio_scale", values = [0.9, 1.1] },
 ]"#;
-
-#[track_caller]
-fn run_ok(dir: &Path, args: &[&str]) -> String {
-    let out = pevsize(dir, args);
-    assert!(
-        out.status.success(),
-        "pevsize {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn read(path: PathBuf) -> String {
-    fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&read(dir.join("summary.json"))).unwrap()
-}
 
 #[test]
 fn the_front_is_byte_identical_for_1_and_2_threads() {
@@ -96,47 +65,46 @@ fn three_shards_merged_equal_the_unsharded_run() {
     run_ok(tmp.path(), &["sweep", file, "-o", "whole"]);
     for k in 0..3 {
         let shard = format!("{k}/3");
-        run_ok(
-            tmp.path(),
-            &["sweep", file, "--shard", &shard, "-o", &format!("s{k}")],
-        );
-        assert_eq!(
-            summary(&tmp.path().join(format!("s{k}")))["designs_evaluated"],
-            4
-        );
+        let line = run_ok(tmp.path(), &["sweep", file, "--shard", &shard, "-o", "s"]);
+        let folder = format!("s/shard-{k}-of-3");
+        assert!(line.contains(&format!("-> {folder}/front.csv")), "{line}");
+        assert_eq!(summary(&tmp.path().join(&folder))["designs_evaluated"], 4);
     }
-    let line = run_ok(tmp.path(), &["merge", "s2", "s0", "s1", "-o", "merged"]);
+    let shards = ["s/shard-2-of-3", "s/shard-0-of-3", "s/shard-1-of-3"];
+    let line = run_ok(
+        tmp.path(),
+        &[&["merge"], &shards[..], &["-o", "s"]].concat(),
+    );
     assert!(line.starts_with("12 designs, "), "{line}");
+    assert!(line.contains(" CPU-s in 3 shards -> s/front.csv"), "{line}");
     assert_eq!(
-        read(tmp.path().join("merged/front.csv")),
+        read(tmp.path().join("s/front.csv")),
         read(tmp.path().join("whole/front.csv"))
     );
-    let merged = summary(&tmp.path().join("merged"));
+    let merged = summary(&tmp.path().join("s"));
     assert_eq!(merged["merged_shards"], 3);
     assert_eq!(
         merged["designs_feasible"],
         summary(&tmp.path().join("whole"))["designs_feasible"]
     );
 
-    let err = pevsize_error(tmp.path(), &["merge", "s0", "s2", "-o", "bad"]);
+    let (s0, s1, s2) = (shards[1], shards[2], shards[0]);
+    let err = pevsize_error(tmp.path(), &["merge", s0, s2, "-o", "bad"]);
     assert!(err.contains("shard 1/3 is missing"), "{err}");
-    let err = pevsize_error(tmp.path(), &["merge", "s0", "s1", "s1", "-o", "bad"]);
+    let err = pevsize_error(tmp.path(), &["merge", s0, s1, s1, "-o", "bad"]);
     assert!(err.contains("shard 1/3 is given twice"), "{err}");
     let other = SMALL_HRV.replace("[0.9, 1.1]", "[0.9, 1.2]");
     let other = sweep_file(tmp.path(), "other.toml", "hrv.toml", &other);
-    run_ok(
+    let other = other.to_str().unwrap();
+    run_ok(tmp.path(), &["sweep", other, "--shard", "1/3", "-o", "o"]);
+    let err = pevsize_error(
         tmp.path(),
-        &[
-            "sweep",
-            other.to_str().unwrap(),
-            "--shard",
-            "1/3",
-            "-o",
-            "o1",
-        ],
+        &["merge", s0, "o/shard-1-of-3", s2, "-o", "bad"],
     );
-    let err = pevsize_error(tmp.path(), &["merge", "s0", "o1", "s2", "-o", "bad"]);
-    assert!(err.contains("o1 is a shard of another grid"), "{err}");
+    assert!(
+        err.contains("o/shard-1-of-3 is a shard of another grid"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -149,11 +117,9 @@ fn the_default_output_folder_is_next_to_the_vehicle_file() {
         elsewhere.path(),
         &["sweep", file.to_str().unwrap(), "--shard", "0/2"],
     );
-    assert!(tmp
-        .path()
-        .join("sweep-out/tiny.shard-0-of-2/front.csv")
-        .is_file());
-    let leftovers: Vec<_> = fs::read_dir(tmp.path().join("sweep-out/tiny.shard-0-of-2"))
+    let folder = tmp.path().join("sweep-out/tiny/shard-0-of-2");
+    assert!(folder.join("front.csv").is_file());
+    let leftovers: Vec<_> = fs::read_dir(&folder)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();

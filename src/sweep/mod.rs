@@ -19,7 +19,9 @@
 //!
 //! [`problem`] is the design problem, [`grid`] parses the axes and numbers
 //! the designs, [`pareto`] filters fronts, [`run`] is the grid solver (a
-//! shard in parallel) and [`output`] formats, parses and merges the rows.
+//! shard in parallel), [`output`] formats, parses and merges the rows and
+//! [`shards`] finds a Slurm task's shard and checks that a merge has every
+//! shard.
 //!
 //! ```no_run
 //! use pevsize::sweep::{Shard, Sweep};
@@ -34,6 +36,7 @@ pub mod output;
 pub mod pareto;
 pub mod problem;
 pub mod run;
+pub mod shards;
 
 use std::path::Path;
 

@@ -70,6 +70,8 @@ struct EngineStep {
     pub deficit_w: f64,
     /// Accessory power the engine supplied while fuelled, W.
     pub accessory_w: f64,
+    /// Served at full load because no gear could deliver the demand.
+    pub full_load: bool,
 }
 
 impl EngineStep {
@@ -108,8 +110,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         if lo > self.engine.max_speed_radps() {
             return None;
         }
-        let surplus =
-            |p: &E::AtSpeed<'_>| p.max_torque_nm() - clutch_nm - accessory_w / p.speed_radps();
+        let surplus = |p: &E::AtSpeed<'_>| torque_surplus_nm(p, clutch_nm, accessory_w);
         let low_point = self.engine.at_speed(lo);
         if surplus(&low_point) >= 0.0 {
             return Some(low_point);
@@ -182,10 +183,10 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
             else {
                 continue;
             };
-            let torque_nm = clutch_nm + accessory_w / point.speed_radps();
-            if torque_nm > point.max_torque_nm() {
+            if torque_surplus_nm(&point, clutch_nm, accessory_w) < 0.0 {
                 continue;
             }
+            let torque_nm = clutch_nm + accessory_w / point.speed_radps();
             let fuel_w = point.fuel_power_w(torque_nm);
             if best.is_none_or(|b| fuel_w < b.0) {
                 best = Some((fuel_w, gear, point, clutch_nm, lock));
@@ -200,6 +201,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
             slip_w: clutch_nm * (point.speed_radps() - lock),
             deficit_w: 0.0,
             accessory_w,
+            full_load: false,
         })
     }
 
@@ -226,6 +228,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         let mut best = EngineStep {
             deficit_w: demand_w,
             gear: self.gearbox.gear_count() - 1,
+            full_load: true,
             ..EngineStep::default()
         };
         let mut best_wheel_w = 0.0;
@@ -251,6 +254,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
                     slip_w: clutch_nm * (speed - lock),
                     deficit_w: (demand_w - wheel_w).max(0.0),
                     accessory_w: self.accessory_w,
+                    full_load: true,
                 };
             }
         }
@@ -393,6 +397,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
             engine_shaft_w: e.shaft_w(),
             wheel_w,
             deficit_w: e.deficit_w,
+            full_load: e.full_load,
             losses: StepLosses {
                 driveline_w: wheel_w * (1.0 / self.gearbox.efficiency() - 1.0),
                 slip_w: e.slip_w,
@@ -464,6 +469,14 @@ impl<E: Engine, T: Transmission> Powertrain for Conventional<E, T> {
             ..TraceColumns::default()
         }
     }
+}
+
+/// Full-load torque left after clutch torque `clutch_nm` and accessory
+/// power `accessory_w` at the engine's speed, N·m: ≥ 0 when it can deliver
+/// them. The one predicate of the launch solver and the gear choice.
+#[inline]
+fn torque_surplus_nm(point: &impl EngineAtSpeed, clutch_nm: f64, accessory_w: f64) -> f64 {
+    point.max_torque_nm() - clutch_nm - accessory_w / point.speed_radps()
 }
 
 /// The engine at full load in one gear.

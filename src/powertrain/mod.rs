@@ -166,6 +166,9 @@ pub struct StepOutcome {
     /// The step needed a machine above its speed limit (trace miss; the
     /// cycle is not drivable).
     pub over_speed: bool,
+    /// Served by the full-load fallback: no gear (or mode) could deliver
+    /// the demand.
+    pub full_load: bool,
     /// Losses by kind.
     pub losses: StepLosses,
     /// The energy management's equivalence factor (0 when not applicable).

@@ -1,7 +1,7 @@
 //! The conventional HR-V (MODEL.md §5–§9, §18): golden values, closed-form
 //! and energy-balance checks, scaling and bad inputs.
 
-use pevsize::powertrain::{AnyPowertrain, Control, Powertrain};
+use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain};
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
@@ -459,4 +459,81 @@ fn backward_scheme_charges_an_uphill_deceleration_as_propulsion() {
     };
     let (midpoint, backward) = (fuel("midpoint"), fuel("backward"));
     assert_rel("backward vs midpoint uphill", backward, midpoint, 0.10);
+}
+
+/// Whether any gear of `c` can deliver wheel force `force_n` at `speed_mps`
+/// with its accessory load, by brute force (first gear over its launch
+/// window, the drivability floor ignored), with a margin of `tol_nm`.
+fn some_gear_delivers(
+    c: &Conventional,
+    force_n: f64,
+    speed_mps: f64,
+    r_w: f64,
+    tol_nm: f64,
+) -> bool {
+    use pevsize::components::engine::{Engine, EngineAtSpeed};
+    use pevsize::components::transmission::Transmission;
+    let (idle, max) = (c.engine.idle_speed_radps(), c.engine.max_speed_radps());
+    let surplus = |w: f64, clutch_nm: f64| {
+        let p = c.engine.at_speed(w);
+        p.max_torque_nm() - clutch_nm - c.accessory_w / w
+    };
+    (0..c.gearbox.gear_count()).any(|g| {
+        let lock = c.gearbox.input_speed_radps(g, speed_mps, r_w);
+        let clutch_nm = c.gearbox.input_torque_nm(g, force_n, r_w);
+        if g > 0 {
+            return lock >= idle && lock <= max && surplus(lock, clutch_nm) > tol_nm;
+        }
+        let (lo, hi) = (idle.max(lock), c.launch_speed_radps.max(lock));
+        (0..=200).any(|i| {
+            let w = lo + (hi - lo) * f64::from(i) / 200.0;
+            w <= max && surplus(w, clutch_nm) > tol_nm
+        })
+    })
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Issue 9 #1: the full-load fallback serves a step only when no gear
+    /// can deliver it (it used to take over on a 1-ulp disagreement between
+    /// the launch solver and the gear choice).
+    #[test]
+    fn the_full_load_fallback_is_used_only_when_no_gear_can_deliver(
+        displacement_l in 0.8f64..2.5,
+        accessory_w in 0.0f64..8000.0,
+        pma_max_bar in 24.0f64..34.0,
+    ) {
+        let car = with_table(&format!(
+            "[engine]\ndisplacement_l = {displacement_l}\naccessory_w = {accessory_w}\npma_max_bar = {pma_max_bar}\n"
+        ));
+        let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else { panic!() };
+        let r_w = car.glider.wheel_radius_m;
+        let forces = crate::common::forces(&car);
+        let mut wrong = Vec::new();
+        for f in &forces {
+            c.run_pass(f, &pass(&car, 0.0, Control::Default), |r| {
+                if r.outcome.full_load
+                    && some_gear_delivers(c, r.force_n, r.step.speed_mps, r_w, 1e-9)
+                {
+                    wrong.push((r.force_n, r.step.speed_mps));
+                }
+            });
+        }
+        proptest::prop_assert!(wrong.is_empty(), "{wrong:?}");
+    }
+}
+
+#[test]
+fn the_downsized_l13a_launches_at_the_lowest_delivering_speed_not_full_load() {
+    let car = Vehicle::from_file(&vehicle("hrv_l13a.toml")).unwrap();
+    let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else {
+        panic!()
+    };
+    let forces = crate::common::forces(&car);
+    let mut fallbacks = 0;
+    c.run_pass(&forces[0], &pass(&car, 0.0, Control::Default), |r| {
+        fallbacks += usize::from(r.outcome.full_load);
+    });
+    assert_eq!(fallbacks, 0, "udds505 needs no full-load fallback");
 }

@@ -153,12 +153,13 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         controller: &mut impl Controller,
     ) -> StepOutcome {
         let pack = self.battery.pack_state(soc, self.window, step.dt_s);
-        let served = match kind {
-            StepKind::Standstill => self.standstill(),
-            StepKind::Braking => self.regen(demand, &pack, demand.power_w()),
-            StepKind::Propulsion => controller
-                .propulsion(self, demand, &pack, soc)
-                .unwrap_or_else(|| self.full_assist(demand, &pack)),
+        let (served, full_load) = match kind {
+            StepKind::Standstill => (self.standstill(), false),
+            StepKind::Braking => (self.regen(demand, &pack, demand.power_w()), false),
+            StepKind::Propulsion => match controller.propulsion(self, demand, &pack, soc) {
+                Some(step) => (step, false),
+                None => (self.full_assist(demand, &pack), true),
+            },
         };
         let battery = self
             .battery
@@ -185,6 +186,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
             wheel_w,
             deficit_w: served.deficit_w,
             over_speed: false,
+            full_load,
             losses: StepLosses {
                 driveline_w: input_w - (wheel_w + served.friction_w),
                 slip_w: 0.0,

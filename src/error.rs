@@ -103,6 +103,21 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     }
 }
 
+/// Checks that `value` is a plausible positive magnitude: finite, above
+/// zero and at most `max` (a value beyond it is no car: a unit slip or a
+/// typo), naming `field`.
+pub fn require_plausible(field: &str, value: f64, max: f64) -> Result<()> {
+    require_positive(field, value)?;
+    if value <= max {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("{value} is beyond the plausible maximum of {max}"),
+        ))
+    }
+}
+
 /// Checks that `value` is finite and not negative.
 pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {

@@ -168,12 +168,12 @@ pub const METRICS: &[Metric] = &[
     Metric {
         name: "gradeability_60mph_pct",
         needs: Needs::Always,
-        value: |r| Some(r.performance.gradeability_60mph_pct),
+        value: |r| r.performance.gradeability_60mph_pct,
     },
     Metric {
         name: "sustained_grade_gvwr_pct",
         needs: Needs::Always,
-        value: |r| Some(r.performance.sustained_grade_gvwr_pct),
+        value: |r| r.performance.sustained_grade_gvwr_pct,
     },
     Metric {
         name: "fuel_wh_per_km",

@@ -321,6 +321,6 @@ impl std::str::FromStr for Vehicle {
 
     /// A vehicle from TOML text (no `extends`; file paths in it must be absolute).
     fn from_str(text: &str) -> Result<Self> {
-        crate::config::vehicle_from_table("vehicle", crate::config::parse_table(text)?)
+        crate::config::vehicle_from_text(text)
     }
 }

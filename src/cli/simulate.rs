@@ -145,11 +145,11 @@ fn table(report: &VehicleReport) -> String {
         vec!["top speed km/h".into(), fixed(p.top_speed_kph, 1)],
         vec![
             "gradeability at 60 mph %".into(),
-            fixed(p.gradeability_60mph_pct, 2),
+            opt(p.gradeability_60mph_pct, 2),
         ],
         vec![
             "sustained grade at GVWR %".into(),
-            fixed(p.sustained_grade_gvwr_pct, 2),
+            opt(p.sustained_grade_gvwr_pct, 2),
         ],
     ];
     text.push('\n');

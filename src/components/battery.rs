@@ -377,15 +377,20 @@ fn current_for_power(v_oc: f64, r_ohm: f64, power_w: f64) -> f64 {
     2.0 * power_w / (v_oc + discriminant.sqrt())
 }
 
+/// Most cells in series or in parallel a pack may have.
+pub const MAX_CELLS_PER_STRING: u32 = 10_000;
+
 fn check_layout(series: u32, parallel: u32, modules: u32) -> Result<()> {
-    if series == 0 {
-        return Err(Error::invalid("battery.series", "must be at least 1 cell"));
-    }
-    if parallel == 0 {
-        return Err(Error::invalid(
-            "battery.parallel",
-            "must be at least 1 cell",
-        ));
+    for (field, n) in [("battery.series", series), ("battery.parallel", parallel)] {
+        if n == 0 {
+            return Err(Error::invalid(field, "must be at least 1 cell"));
+        }
+        if n > MAX_CELLS_PER_STRING {
+            return Err(Error::invalid(
+                field,
+                format!("must be at most {MAX_CELLS_PER_STRING} cells, got {n}"),
+            ));
+        }
     }
     if modules == 0 || !series.is_multiple_of(modules) {
         return Err(Error::invalid(

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use serde::Deserialize;
 
-use crate::error::{require_in_range, require_non_negative, require_positive, Result};
+use crate::error::{require_in_range, require_non_negative, require_plausible, Result};
 use crate::kinematics::{Kinematics, Step, StepKind};
 
 /// Force of a step as an affine function of the vehicle mass:
@@ -122,13 +122,26 @@ impl Glider {
 
     /// Checks every parameter's range; field names are those of `[glider]`.
     pub fn validate(&self) -> Result<()> {
-        require_positive("glider.mass_kg", self.mass_kg)?;
-        require_positive("glider.gvwr_kg", self.gvwr_kg)?;
-        require_positive("glider.cda_m2", self.cda_m2)?;
+        require_plausible("glider.mass_kg", self.mass_kg, 100_000.0)?;
+        require_plausible("glider.gvwr_kg", self.gvwr_kg, 100_000.0)?;
+        require_plausible("glider.cda_m2", self.cda_m2, 100.0)?;
         require_in_range("glider.crr", self.crr, 0.0, 1.0)?;
-        require_positive("glider.air_density_kg_per_m3", self.air_density_kg_per_m3)?;
-        require_positive("glider.wheel_radius_m", self.wheel_radius_m)?;
-        require_positive("glider.gravity_mps2", self.gravity_mps2)?;
+        require_plausible(
+            "glider.air_density_kg_per_m3",
+            self.air_density_kg_per_m3,
+            10.0,
+        )?;
+        require_plausible("glider.wheel_radius_m", self.wheel_radius_m, 2.0)?;
+        if self.wheel_radius_m < 0.05 {
+            return Err(crate::error::Error::invalid(
+                "glider.wheel_radius_m",
+                format!(
+                    "{} m is below the plausible minimum of 0.05 m",
+                    self.wheel_radius_m
+                ),
+            ));
+        }
+        require_plausible("glider.gravity_mps2", self.gravity_mps2, 100.0)?;
         require_non_negative("glider.rotating_mass_factor", self.rotating_mass_factor)?;
         Ok(())
     }

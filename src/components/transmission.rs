@@ -9,10 +9,17 @@ use std::fmt;
 
 use serde::Deserialize;
 
-use crate::error::{require_non_negative, require_positive, Error, Result};
+use crate::error::{require_non_negative, require_plausible, Error, Result};
 
 /// The most gears a gearbox may have (per-gear results use fixed arrays).
 pub const MAX_GEARS: usize = 12;
+/// Largest plausible gear or final-drive ratio.
+pub const MAX_RATIO: f64 = 50.0;
+/// Largest plausible factor on every gear ratio.
+pub const MAX_RATIO_SCALE: f64 = 10.0;
+/// Smallest plausible overall ratio (gear × final drive × scale): below it a
+/// machine would turn slower than a hundredth of the wheels.
+pub const MIN_OVERALL_RATIO: f64 = 0.01;
 
 /// A driveline between a machine and the wheels.
 pub trait Transmission {
@@ -103,10 +110,20 @@ impl Gearbox {
             ));
         }
         for (i, g) in gears.iter().enumerate() {
-            require_positive(&format!("transmission.gears[{i}]"), *g)?;
+            require_plausible(&format!("transmission.gears[{i}]"), *g, MAX_RATIO)?;
         }
-        require_positive("transmission.final_drive", final_drive)?;
-        require_positive("transmission.ratio_scale", ratio_scale)?;
+        if let Some(i) = (1..gears.len()).find(|&i| gears[i] >= gears[i - 1]) {
+            return Err(Error::invalid(
+                format!("transmission.gears[{i}]"),
+                format!(
+                    "gear ratios must decrease from first gear to top gear: {} follows {}",
+                    gears[i],
+                    gears[i - 1]
+                ),
+            ));
+        }
+        require_plausible("transmission.final_drive", final_drive, MAX_RATIO)?;
+        require_plausible("transmission.ratio_scale", ratio_scale, MAX_RATIO_SCALE)?;
         let overall_ratios = gears
             .iter()
             .map(|g| g * ratio_scale * final_drive)
@@ -116,11 +133,17 @@ impl Gearbox {
 
     /// A single reduction of `ratio`.
     pub fn single(ratio: f64, efficiency: f64, mass_kg: f64) -> Result<Self> {
-        require_positive("transmission.ratio", ratio)?;
+        require_plausible("transmission.ratio", ratio, MAX_RATIO * MAX_RATIO_SCALE)?;
         Self::from_ratios(vec![ratio], efficiency, mass_kg)
     }
 
     fn from_ratios(overall_ratios: Vec<f64>, efficiency: f64, mass_kg: f64) -> Result<Self> {
+        if let Some(low) = overall_ratios.iter().find(|&&g| g < MIN_OVERALL_RATIO) {
+            return Err(Error::invalid(
+                "transmission",
+                format!("an overall ratio of {low} is below the plausible minimum of {MIN_OVERALL_RATIO}"),
+            ));
+        }
         if !(efficiency > 0.0 && efficiency <= 1.0) {
             return Err(Error::invalid(
                 "transmission.efficiency",

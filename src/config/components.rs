@@ -16,7 +16,7 @@ use crate::components::engine::{Engine, WillansEngine, WillansParams};
 use crate::components::motor::{WillansMotor, WillansMotorParams};
 use crate::components::polynomial::Polynomial;
 use crate::components::transmission::Gearbox;
-use crate::error::{require_positive, Error, Result};
+use crate::error::{require_plausible, require_positive, Error, Result};
 use crate::units::{M3_PER_L, PA_PER_BAR, RADPS_PER_RPM};
 
 /// The shipped A123 AMP20-class cell file (`vehicles/cells/a123_amp20.toml`).
@@ -71,12 +71,24 @@ impl EngineSpec {
     /// Builds the (possibly scaled) engine of this table (MODEL.md §5).
     pub fn build(&self) -> Result<WillansEngine> {
         let r = &self.reference;
-        require_positive("engine.reference.displacement_l", r.displacement_l)?;
-        require_positive("engine.reference.stroke_mm", r.stroke_mm)?;
-        require_positive("engine.reference.redline_rpm", r.redline_rpm)?;
-        require_positive("engine.reference.mass_kg", r.mass_kg)?;
+        require_plausible("engine.reference.displacement_l", r.displacement_l, 50.0)?;
+        require_plausible("engine.reference.stroke_mm", r.stroke_mm, 2000.0)?;
+        require_plausible("engine.reference.redline_rpm", r.redline_rpm, 30_000.0)?;
+        require_plausible("engine.reference.mass_kg", r.mass_kg, 100_000.0)?;
         let displacement_l = self.displacement_l.unwrap_or(r.displacement_l);
-        require_positive("engine.displacement_l", displacement_l)?;
+        require_plausible("engine.displacement_l", displacement_l, 50.0)?;
+        for (field, value, max) in [
+            ("engine.stroke_mm", self.stroke_mm, 2000.0),
+            ("engine.redline_rpm", self.redline_rpm, 30_000.0),
+            ("engine.mass_kg", self.mass_kg, 100_000.0),
+            ("engine.peak_torque_nm", self.peak_torque_nm, 100_000.0),
+        ] {
+            if let Some(value) = value {
+                require_plausible(field, value, max)?;
+            }
+        }
+        require_plausible("engine.idle_rpm", self.idle_rpm, 30_000.0)?;
+        require_plausible("engine.pma_max_bar", self.pma_max_bar, 200.0)?;
         let stroke_mm = self
             .stroke_mm
             .unwrap_or_else(|| r.stroke_mm * (displacement_l / r.displacement_l).cbrt());
@@ -160,12 +172,12 @@ impl MotorSpec {
     /// Validates the table and builds the (scaled) machine; errors name
     /// `motor.<key>`.
     pub fn build(&self) -> Result<WillansMotor> {
-        require_positive("motor.peak_torque_nm", self.peak_torque_nm)?;
-        require_positive("motor.peak_power_w", self.peak_power_w)?;
-        require_positive("motor.max_rpm", self.max_rpm)?;
-        require_positive("motor.rotor_volume_m3", self.rotor_volume_m3)?;
-        require_positive("motor.rotor_radius_m", self.rotor_radius_m)?;
-        require_positive("motor.power_scale", self.power_scale)?;
+        require_plausible("motor.peak_torque_nm", self.peak_torque_nm, 100_000.0)?;
+        require_plausible("motor.peak_power_w", self.peak_power_w, 10.0e6)?;
+        require_plausible("motor.max_rpm", self.max_rpm, 100_000.0)?;
+        require_plausible("motor.rotor_volume_m3", self.rotor_volume_m3, 10.0)?;
+        require_plausible("motor.rotor_radius_m", self.rotor_radius_m, 5.0)?;
+        require_plausible("motor.power_scale", self.power_scale, 100.0)?;
         let e = Polynomial::new("motor.e", self.e.clone())?;
         let p_loss_pa = Polynomial::new("motor.p_loss_pa", self.p_loss_pa.clone())?;
         let peak_power_w = self.peak_power_w * self.power_scale;

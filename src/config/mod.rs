@@ -30,6 +30,13 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle> {
     vehicle_from_table(&file_stem(path), table).map_err(|e| e.in_file(path.display().to_string()))
 }
 
+/// Builds a vehicle from TOML text that is no file: `extends` is not
+/// followed, and a file it names (a cell) must have an absolute path.
+pub fn vehicle_from_text(text: &str) -> Result<Vehicle> {
+    let spec: VehicleSpec = from_table(parse_table(text)?)?;
+    spec.build("vehicle", None)
+}
+
 /// Builds a vehicle from an already merged table (file paths in it, such as
 /// `battery.cell`, resolved as [`load_table`] does); `default_name` is used
 /// when the table has no `name`.

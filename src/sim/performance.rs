@@ -20,10 +20,12 @@ pub struct Performance {
     pub passing_50_70_mph_s: Option<f64>,
     /// Top speed, km/h.
     pub top_speed_kph: f64,
-    /// Largest grade held at the grade speed at test mass, %.
-    pub gradeability_60mph_pct: f64,
-    /// Largest grade held for the sustained duration at the grade speed at GVWR, %.
-    pub sustained_grade_gvwr_pct: f64,
+    /// Largest grade held at the grade speed at test mass, % (`None`: the
+    /// car cannot hold that speed even on the flat).
+    pub gradeability_60mph_pct: Option<f64>,
+    /// Largest grade held for the sustained duration at the grade speed at
+    /// GVWR, % (`None`: not even the flat).
+    pub sustained_grade_gvwr_pct: Option<f64>,
 }
 
 /// Runs every performance test at test mass `mass_kg`.
@@ -50,11 +52,17 @@ pub fn evaluate(
         accel_0_100_kph_s: times[1],
         passing_50_70_mph_s: times[3].zip(times[2]).map(|(t70, t50)| t70 - t50),
         top_speed_kph: top_speed_mps(traction, road, mass_kg) / MPS_PER_KPH,
-        gradeability_60mph_pct: 100.0
-            * road.gradeability(mass_kg, v, traction.max_tractive_force_n(v, r_w)),
-        sustained_grade_gvwr_pct: 100.0
-            * road.gradeability(road.gvwr_kg(), sustained_v, sustained_n),
+        gradeability_60mph_pct: grade_pct(road, mass_kg, v, traction.max_tractive_force_n(v, r_w)),
+        sustained_grade_gvwr_pct: grade_pct(road, road.gvwr_kg(), sustained_v, sustained_n),
     }
+}
+
+/// The largest grade, %, that `force_n` holds at `speed_mps` and `mass_kg`;
+/// `None` when it cannot hold that speed even on the flat (a speed the car
+/// cannot reach has no gradeability).
+fn grade_pct(road: &impl RoadLoad, mass_kg: f64, speed_mps: f64, force_n: f64) -> Option<f64> {
+    let flat_n = road.moving_terms(speed_mps, 0.0, 1.0).force_n(mass_kg);
+    (force_n >= flat_n).then(|| 100.0 * road.gradeability(mass_kg, speed_mps, force_n))
 }
 
 /// Times at which a full-load run from rest on the flat reaches each of

@@ -409,11 +409,11 @@ fn gradeability_stays_at_60_mph_whatever_the_sustained_grade_speed() {
     let p = pevsize::sim::evaluate::performance(&slow, slow.powertrain.as_ref().unwrap());
     assert_rel(
         "gradeability at 60 mph",
-        p.gradeability_60mph_pct,
+        p.gradeability_60mph_pct.unwrap(),
         19.1504,
         0.005,
     );
-    assert!(p.sustained_grade_gvwr_pct > 19.1504, "{p:?}");
+    assert!(p.sustained_grade_gvwr_pct.unwrap() > 19.1504, "{p:?}");
 }
 
 #[test]
@@ -536,4 +536,23 @@ fn the_downsized_l13a_launches_at_the_lowest_delivering_speed_not_full_load() {
         fallbacks += usize::from(r.outcome.full_load);
     });
     assert_eq!(fallbacks, 0, "udds505 needs no full-load fallback");
+}
+
+#[test]
+fn a_speed_the_car_cannot_reach_has_no_gradeability_and_fails_the_grade_requirement() {
+    // Issue 9 #7: with C_d·A = 60 m² the car tops out near 48 km/h; the
+    // gradeability at 60 mph used to wrap around to 11 111 %.
+    let car = with_table("[glider]\ncda_m2 = 60.0\n");
+    let report = pevsize::evaluate(&car).unwrap();
+    let p = &report.performance;
+    assert!(p.top_speed_kph < 60.0 * 1.609344, "{p:?}");
+    assert_eq!(p.gradeability_60mph_pct, None, "{p:?}");
+    assert_eq!(p.sustained_grade_gvwr_pct, None, "{p:?}");
+    let checks = report.requirements.unwrap();
+    let grade = &checks
+        .iter()
+        .find(|(n, _)| n == "sustained_grade_pct")
+        .unwrap()
+        .1;
+    assert!(!grade.pass && grade.value.is_none(), "{grade:?}");
 }

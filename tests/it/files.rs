@@ -279,3 +279,91 @@ fn a_file_without_a_powertrain_kind_is_read_with_a_warning() {
         "{stderr}"
     );
 }
+
+/// Issue 9 #5, #8, #9, #14: physics inputs a car cannot have are errors
+/// naming the key the user wrote (a one-line message, exit 2).
+#[test]
+fn implausible_physics_inputs_name_the_key_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "hrv.toml",
+            "[transmission]\ngears = [0.8, 1.0, 3.0]\n",
+            "transmission.gears[1]: gear ratios must decrease",
+        ),
+        (
+            "hrv.toml",
+            "[transmission]\nfinal_drive = 1e-300\n",
+            "transmission",
+        ),
+        (
+            "hrv.toml",
+            "[glider]\nwheel_radius_m = 1e9\n",
+            "glider.wheel_radius_m: 1000000000 is beyond the plausible maximum",
+        ),
+        (
+            "hrv.toml",
+            "[engine]\ndisplacement_l = 1e9\n",
+            "engine.displacement_l: ",
+        ),
+        (
+            "hrv.toml",
+            "[engine.reference]\ndisplacement_l = 1e300\n",
+            "engine.reference.displacement_l: ",
+        ),
+        (
+            "hrv.toml",
+            "[engine]\np_loss_bar = [-1.0, 0.0926, 0.0049]\n",
+            "engine.p_loss_bar: p_loss(c_m) must not be negative",
+        ),
+        (
+            "bev.toml",
+            "[motor]\np_loss_pa = [13.5, -2.1, 0.1, -1.0]\n",
+            "motor.p_loss_pa: must not be negative",
+        ),
+        (
+            "bev.toml",
+            "[battery]\nparallel = 1000000000\n",
+            "battery.parallel: must be at most 10000 cells",
+        ),
+        (
+            "hrv.toml",
+            "[requirements]\nrange_km = nan\n",
+            "requirements.range_km: must be a finite number, got NaN",
+        ),
+        (
+            "hrv.toml",
+            "[requirements]\nchecks = [{ metric = \"mpg\", min = inf }]\n",
+            "requirements.checks[0]: the bound must be a finite number",
+        ),
+        (
+            "hrv.toml",
+            "[requirements]\nchecks = [{ metric = \"mpg\", min = 1.0, max = 2.0 }]\n",
+            "requirements.checks[0]: give exactly one of",
+        ),
+    ];
+    for (base, overrides, expected) in cases {
+        let text = format!(
+            "extends = {:?}\n{overrides}",
+            crate::common::vehicle(base).display().to_string()
+        );
+        write(dir.path(), "bad.toml", &text);
+        let err = pevsize_error(dir.path(), &["simulate", "bad.toml"]);
+        assert!(
+            err.contains(&format!("bad.toml: {expected}")),
+            "{overrides}: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_vehicle_from_text_cannot_name_a_relative_cell_file() {
+    let text = std::fs::read_to_string(crate::common::vehicle("bev.toml")).unwrap();
+    let err = text.parse::<pevsize::Vehicle>().unwrap_err().to_string();
+    assert!(
+        err.starts_with(
+            "battery.cell: the relative cell path cells/a123_amp20.toml has no vehicle file"
+        ),
+        "{err}"
+    );
+}

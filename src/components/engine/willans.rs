@@ -21,7 +21,7 @@ use std::f64::consts::PI;
 use super::{find_peaks, Engine, EnginePeaks, SpeedPoint};
 use crate::components::polynomial::Polynomial;
 use crate::error::{require_positive, Error, Result};
-use crate::units::RADPS_PER_RPM;
+use crate::units::{PA_PER_BAR, RADPS_PER_RPM};
 
 /// Willans-model engine (MODEL.md §5).
 #[derive(Debug, Clone, PartialEq)]
@@ -115,6 +115,9 @@ impl WillansEngine {
         self.piston_m_per_rad * speed_radps
     }
 
+    /// e in (0, 1) and p_loss ≥ 0 over [0, c_m,max]: then the brake
+    /// efficiency e/(1 + p_loss/p_me) lies in (0, 1) wherever the model is
+    /// evaluated, and motoring drag is a drag.
     fn check_efficiency_polynomial(&self) -> Result<()> {
         const SAMPLES: usize = 200;
         let c_max = self.mean_piston_speed_mps(self.max_speed_radps);
@@ -126,6 +129,16 @@ impl WillansEngine {
                     "engine.e",
                     format!(
                         "e(c_m) must lie in (0, 1) up to redline; it is {e:.4} at c_m = {c:.2} m/s"
+                    ),
+                ));
+            }
+            let p_loss_bar = self.p_loss_pa.eval(c) / PA_PER_BAR;
+            if !(p_loss_bar >= 0.0) {
+                return Err(Error::invalid(
+                    "engine.p_loss_bar",
+                    format!(
+                        "p_loss(c_m) must not be negative up to redline (losses would create \
+                         energy); it is {p_loss_bar:.4} bar at c_m = {c:.2} m/s"
                     ),
                 ));
             }
@@ -190,7 +203,7 @@ impl Engine for WillansEngine {
 pub(crate) mod tests {
     use super::*;
     use crate::components::engine::EngineAtSpeed;
-    use crate::units::{M3_PER_L, PA_PER_BAR};
+    use crate::units::M3_PER_L;
 
     /// The Honda R18A on the §5 reference coefficients.
     pub(crate) fn r18a() -> WillansEngine {

@@ -73,6 +73,7 @@ impl WillansMotor {
         require_positive("motor.mass_kg", params.mass_kg)?;
         let max_rotor_speed_mps = params.max_speed_radps * params.rotor_radius_m;
         check_e_in_unit_interval(&params.e, max_rotor_speed_mps)?;
+        check_losses_not_negative(&params.p_loss_pa, max_rotor_speed_mps)?;
         Ok(WillansMotor {
             peak_torque_nm: params.peak_torque_nm,
             peak_power_w: params.peak_power_w,
@@ -115,6 +116,25 @@ fn check_e_in_unit_interval(e: &Polynomial, max_rotor_speed_mps: f64) -> Result<
                 format!(
                     "must lie in (0, 1] for rotor speeds 0 to {max_rotor_speed_mps:.3} m/s; \
                      is {value} at {c_m:.3} m/s"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// p_loss ≥ 0 over [0, c_m,max]: with e in (0, 1] the motoring efficiency
+/// is then at most 1 and generating returns at most the shaft power.
+fn check_losses_not_negative(p_loss_pa: &Polynomial, max_rotor_speed_mps: f64) -> Result<()> {
+    for i in 0..=E_CHECK_POINTS {
+        let c_m = max_rotor_speed_mps * i as f64 / E_CHECK_POINTS as f64;
+        let value = p_loss_pa.eval(c_m);
+        if !(value >= 0.0) {
+            return Err(Error::invalid(
+                "motor.p_loss_pa",
+                format!(
+                    "must not be negative for rotor speeds 0 to {max_rotor_speed_mps:.3} m/s \
+                     (losses would create energy); is {value} Pa at {c_m:.3} m/s"
                 ),
             ));
         }

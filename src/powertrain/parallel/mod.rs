@@ -87,7 +87,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
             let gs = self.config(gear, &regen);
             let Some(line) = gs.motor else { continue };
             let (lo, _) = self.motor_torque_range(&line, pack);
-            let torque = gs.input_torque_nm.clamp(lo, 0.0);
+            let torque = gs.input_torque_nm.max(lo).min(0.0);
             let step = self.point(Mode::Regen, &gs, &line, 0.0, torque);
             if step.terminal_w < best.terminal_w {
                 best = step;

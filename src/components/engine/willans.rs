@@ -133,7 +133,7 @@ impl WillansEngine {
                 ));
             }
             let p_loss_bar = self.p_loss_pa.eval(c) / PA_PER_BAR;
-            if !(p_loss_bar >= 0.0) {
+            if p_loss_bar.is_nan() || p_loss_bar < 0.0 {
                 return Err(Error::invalid(
                     "engine.p_loss_bar",
                     format!(

@@ -129,7 +129,7 @@ fn check_losses_not_negative(p_loss_pa: &Polynomial, max_rotor_speed_mps: f64) -
     for i in 0..=E_CHECK_POINTS {
         let c_m = max_rotor_speed_mps * i as f64 / E_CHECK_POINTS as f64;
         let value = p_loss_pa.eval(c_m);
-        if !(value >= 0.0) {
+        if value.is_nan() || value < 0.0 {
             return Err(Error::invalid(
                 "motor.p_loss_pa",
                 format!(

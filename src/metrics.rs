@@ -74,6 +74,9 @@ pub struct Metric {
     pub name: &'static str,
     /// Which vehicles have it.
     pub needs: Needs,
+    /// Whether it is a result of the procedure's cycles (a cycle the design
+    /// cannot follow makes it fail any requirement).
+    pub from_cycles: bool,
     /// Its value in a report.
     pub value: fn(&VehicleReport) -> Option<f64>,
 }
@@ -127,116 +130,139 @@ fn hybrid_figure(c: &CycleReport, get: fn(&HybridCycleReport) -> f64) -> Option<
 pub const METRICS: &[Metric] = &[
     Metric {
         name: "energy_wh_per_km",
+        from_cycles: true,
         needs: Needs::Always,
         value: |r| r.weighted.as_ref().map(|w| w.energy_wh_per_km),
     },
     Metric {
         name: "ghg_g_per_km",
+        from_cycles: true,
         needs: Needs::Always,
         value: |r| r.weighted.as_ref().map(|w| w.ghg_g_per_km),
     },
     Metric {
         name: "range_km",
+        from_cycles: true,
         needs: Needs::Always,
         value: |r| r.weighted.as_ref().map(|w| w.range_km),
     },
     Metric {
         name: "test_mass_kg",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| Some(r.mass_kg.test),
     },
     Metric {
         name: "accel_0_60_mph_s",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| r.performance.accel_0_60_mph_s,
     },
     Metric {
         name: "accel_0_100_kph_s",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| r.performance.accel_0_100_kph_s,
     },
     Metric {
         name: "passing_50_70_mph_s",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| r.performance.passing_50_70_mph_s,
     },
     Metric {
         name: "top_speed_kph",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| Some(r.performance.top_speed_kph),
     },
     Metric {
         name: "gradeability_60mph_pct",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| r.performance.gradeability_60mph_pct,
     },
     Metric {
         name: "sustained_grade_gvwr_pct",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| r.performance.sustained_grade_gvwr_pct,
     },
     Metric {
         name: "fuel_wh_per_km",
+        from_cycles: true,
         needs: Needs::Engine,
         value: |r| weighted_fuel(r).map(|f| f.fuel_wh_per_km),
     },
     Metric {
         name: "fuel_l_per_100km",
+        from_cycles: true,
         needs: Needs::Engine,
         value: |r| weighted_fuel(r).map(|f| f.fuel_l_per_100km),
     },
     Metric {
         name: "mpg",
+        from_cycles: true,
         needs: Needs::Engine,
         value: |r| weighted_fuel(r).map(|f| f.mpg),
     },
     Metric {
         name: "engine_mean_efficiency",
+        from_cycles: true,
         needs: Needs::Engine,
         value: |r| weighted_fuel(r).map(|f| f.engine_mean_efficiency),
     },
     Metric {
         name: "electricity_dc_wh_per_km",
+        from_cycles: true,
         needs: Needs::Battery,
         value: |r| weighted_electric(r).map(|e| e.electricity_dc_wh_per_km),
     },
     Metric {
         name: "electricity_ac_wh_per_km",
+        from_cycles: true,
         needs: Needs::Battery,
         value: |r| weighted_electric(r).map(|e| e.electricity_ac_wh_per_km),
     },
     Metric {
         name: "uf_fuel_wh_per_km",
+        from_cycles: true,
         needs: Needs::Hybrid,
         value: |r| weighted_hybrid(r).map(|h| h.uf_fuel_wh_per_km),
     },
     Metric {
         name: "uf_electricity_dc_wh_per_km",
+        from_cycles: true,
         needs: Needs::Hybrid,
         value: |r| weighted_hybrid(r).map(|h| h.uf_electricity_dc_wh_per_km),
     },
     Metric {
         name: "uf_electricity_ac_wh_per_km",
+        from_cycles: true,
         needs: Needs::Hybrid,
         value: |r| weighted_hybrid(r).map(|h| h.uf_electricity_ac_wh_per_km),
     },
     Metric {
         name: "cs_fuel_wh_per_km",
+        from_cycles: true,
         needs: Needs::Hybrid,
         value: |r| weighted_hybrid(r).map(|h| h.cs_fuel_wh_per_km),
     },
     Metric {
         name: "cs_mpg",
+        from_cycles: true,
         needs: Needs::Hybrid,
         value: |r| weighted_hybrid(r).map(|h| h.cs_mpg),
     },
     Metric {
         name: "trace_miss_steps",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| Some(cycle_sum(r, |c| c.trace_miss_steps as f64)),
     },
     Metric {
         name: "trace_miss_energy_wh",
+        from_cycles: false,
         needs: Needs::Always,
         value: |r| Some(cycle_sum(r, |c| c.trace_miss_energy_wh)),
     },
@@ -336,6 +362,15 @@ enum Source {
 }
 
 impl MetricRef {
+    /// The cycles (positions in the procedure) its value comes from.
+    fn cycles(&self, count: usize) -> std::ops::Range<usize> {
+        match self.source {
+            Source::Vehicle(i) if METRICS[i].from_cycles => 0..count,
+            Source::Vehicle(_) => 0..0,
+            Source::Cycle { cycle, .. } => cycle..cycle + 1,
+        }
+    }
+
     /// Its value in `report` (`None`: not reached, or not reported).
     pub fn value(&self, report: &VehicleReport) -> Option<f64> {
         match self.source {
@@ -411,8 +446,20 @@ pub fn resolve(name: &str, caps: Capabilities, procedure: &Procedure) -> Option<
         .find(|m| m.name == name)
 }
 
-/// Checks `requirements` against `report` (a requirement whose metric is
-/// not reported fails).
+/// Share of a cycle's wheel energy a design may miss and still follow it,
+/// % (a sweep's default `max_trace_miss_pct`).
+pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
+
+/// Whether the design followed a cycle: no machine above its speed limit and
+/// at most [`DEFAULT_MAX_TRACE_MISS_PCT`] of the wheel energy missed.
+pub fn followed(cycle: &CycleReport) -> bool {
+    cycle.drivable && cycle.trace_miss_energy_pct <= DEFAULT_MAX_TRACE_MISS_PCT
+}
+
+/// Checks `requirements` against `report`. A requirement whose metric is not
+/// reported fails; so does one whose metric comes from a cycle the design
+/// did not follow ([`followed`]) — a consumption over a cycle the car cannot
+/// drive passes nothing — naming those cycles.
 pub fn check_requirements(
     requirements: &[Requirement],
     caps: Capabilities,
@@ -423,11 +470,17 @@ pub fn check_requirements(
     requirements
         .iter()
         .map(|r| {
-            let value = metrics
-                .iter()
-                .find(|m| m.name == r.metric)
-                .and_then(|m| m.value(report));
-            (r.name.clone(), r.check(value))
+            let metric = metrics.iter().find(|m| m.name == r.metric);
+            let mut check = r.check(metric.and_then(|m| m.value(report)));
+            if let Some(m) = metric {
+                check.not_followed = report.cycles[m.cycles(report.cycles.len())]
+                    .iter()
+                    .filter(|(_, c)| !followed(c))
+                    .map(|(name, _)| name.clone())
+                    .collect();
+                check.pass &= check.not_followed.is_empty();
+            }
+            (r.name.clone(), check)
         })
         .collect()
 }

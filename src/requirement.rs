@@ -107,7 +107,7 @@ pub fn ecocar_requirements(targets: &EcocarTargets) -> Vec<Requirement> {
 }
 
 /// One requirement's outcome.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RequirementCheck {
     /// The value reached (`None` when it could not be reached at all).
     pub value: Option<f64>,
@@ -120,6 +120,10 @@ pub struct RequirementCheck {
     pub pass: bool,
     /// The kind of bound.
     pub bound: Bound,
+    /// Cycles the value comes from that the design did not follow (it then
+    /// fails whatever the value).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_followed: Vec<String>,
 }
 
 impl RequirementCheck {
@@ -140,6 +144,7 @@ impl RequirementCheck {
             margin,
             pass,
             bound,
+            not_followed: Vec::new(),
         }
     }
 }

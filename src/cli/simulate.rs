@@ -165,7 +165,13 @@ fn table(report: &VehicleReport) -> String {
                     opt(c.value, 2),
                     fixed(c.target, 2),
                     opt(c.margin, 2),
-                    if c.pass { "pass".into() } else { "FAIL".into() },
+                    match (c.pass, c.not_followed.is_empty()) {
+                        (true, _) => "pass".into(),
+                        (false, true) => "FAIL".into(),
+                        (false, false) => {
+                            format!("FAIL (cycles not followed: {})", c.not_followed.join(", "))
+                        }
+                    },
                 ]
             })
             .collect();
@@ -198,7 +204,7 @@ fn cycle_table(report: &VehicleReport) -> String {
             }
         }
     }
-    let rows: Vec<Vec<String>> = quantities
+    let mut rows: Vec<Vec<String>> = quantities
         .iter()
         .map(|q| {
             let mut row = vec![q.to_string()];
@@ -210,6 +216,13 @@ fn cycle_table(report: &VehicleReport) -> String {
             row
         })
         .collect();
+    let mut drivable = vec!["drivable".to_string()];
+    drivable.extend(columns.iter().map(|(_, c)| match c["drivable"].as_bool() {
+        Some(true) => "yes".into(),
+        Some(false) => "NO".into(),
+        None => String::new(),
+    }));
+    rows.push(drivable);
     let mut header = vec!["cycle"];
     header.extend(columns.iter().map(|(n, _)| *n));
     text_table(&header, &rows)

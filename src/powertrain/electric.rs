@@ -16,7 +16,7 @@
 
 use super::{
     run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepOutcome,
-    StepRecord, StepServer, Storage, TraceColumns, Traction, WheelDemand,
+    StepRecord, StepServer, Stop, Storage, TraceColumns, Traction, WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::motor::{Motor, MotorAtSpeed, MotorModel};
@@ -61,9 +61,10 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
         force_n: f64,
         soc: f64,
         r_w: f64,
+        window: SocWindow,
     ) -> StepOutcome {
         let speed = self.reduction.input_speed_radps(0, step.speed_mps, r_w);
-        let pack = self.battery.pack_state(soc, self.window, step.dt_s);
+        let pack = self.battery.pack_state(soc, window, step.dt_s);
         let over_speed = speed > self.motor.max_speed_radps();
         let wheel_w = force_n * step.speed_mps;
         let torque_nm = match kind {
@@ -155,7 +156,13 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
     }
 }
 
-impl<M: Motor, B: Battery, T: Transmission> StepServer for &Electric<M, B, T> {
+/// One pass of an [`Electric`] within a SOC window.
+struct Server<'a, P> {
+    pt: &'a P,
+    window: SocWindow,
+}
+
+impl<M: Motor, B: Battery, T: Transmission> StepServer for Server<'_, Electric<M, B, T>> {
     #[inline]
     fn serve(
         &mut self,
@@ -164,7 +171,9 @@ impl<M: Motor, B: Battery, T: Transmission> StepServer for &Electric<M, B, T> {
         demand: &WheelDemand,
         soc: f64,
     ) -> StepOutcome {
-        self.serve_step(kind, step, demand.force_n, soc, demand.wheel_radius_m)
+        let r_w = demand.wheel_radius_m;
+        self.pt
+            .serve_step(kind, step, demand.force_n, soc, r_w, self.window)
     }
 }
 
@@ -175,7 +184,17 @@ impl<M: Motor, B: Battery, T: Transmission> Powertrain for Electric<M, B, T> {
         pass: &Pass,
         observe: O,
     ) -> CycleTotals {
-        run_steps(&mut &*self, forces, pass, 0.0, observe)
+        // In a range test the bottom of the window ends the pass (the runner
+        // interpolates the crossing) instead of cutting the motor's power.
+        let window = match pass.stop {
+            Stop::Range { .. } => SocWindow {
+                min: f64::NEG_INFINITY,
+                ..self.window
+            },
+            _ => self.window,
+        };
+        let mut server = Server { pt: self, window };
+        run_steps(&mut server, forces, pass, 0.0, observe)
     }
 
     fn masses(&self) -> PowertrainMasses {

@@ -208,9 +208,14 @@ pub enum Stop {
     /// Stop where the SOC falls to this value, interpolated within the step
     /// (a charge-depleting run).
     AtSoc(f64),
-    /// Stop at the first step the battery cannot deliver (a range test), the
-    /// step counted by its delivered share.
-    BatteryExhausted,
+    /// A range test: the bottom of the SOC window is no power limit but the
+    /// end of the pass, where the SOC falls to `soc_min` (interpolated within
+    /// the step); a step the battery cannot deliver (its electrical limits)
+    /// ends it too, counted by its delivered share.
+    Range {
+        /// Bottom of the usable window, fraction.
+        soc_min: f64,
+    },
 }
 
 /// How one pass of a cycle is run.
@@ -274,6 +279,8 @@ pub struct CycleTotals {
     /// Net wheel work by the powertrain (propulsion delivered, regeneration
     /// < 0), J.
     pub wheel_j: f64,
+    /// Wheel work the propulsion steps demanded (delivered or not), J.
+    pub demand_j: f64,
     /// Friction-brake energy, J.
     pub friction_j: f64,
     /// Driveline loss, J.

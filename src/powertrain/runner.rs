@@ -48,24 +48,18 @@ pub fn run_steps(
         let outcome = server.serve(step, kind, &demand, soc_before);
         let share = stop_share(&pass.stop, soc_before, &outcome);
         let started = outcome.engine_on && !engine_was_on;
-        totals.add(
-            step,
-            kind,
-            &outcome,
-            share.unwrap_or(1.0),
-            started,
-            start_fuel_j,
-        );
-        engine_was_on = outcome.engine_on;
-        observe(&StepRecord {
+        let record = StepRecord {
             step,
             kind,
             force_n,
             outcome: &outcome,
-        });
+        };
+        totals.add(&record, share.unwrap_or(1.0), started, start_fuel_j);
+        engine_was_on = outcome.engine_on;
+        observe(&record);
         if share.is_some() {
-            if let Stop::AtSoc(stop) = pass.stop {
-                totals.soc_end = stop.min(soc_before);
+            if let Stop::AtSoc(stop) | Stop::Range { soc_min: stop } = pass.stop {
+                totals.soc_end = stop.min(soc_before).max(totals.soc_end);
             }
             totals.stopped = true;
             break;
@@ -84,9 +78,14 @@ fn stop_share(stop: &Stop, soc_before: f64, outcome: &StepOutcome) -> Option<f64
             let after = outcome.battery.soc_after;
             (after <= stop).then(|| crossing_share(soc_before, after, stop))
         }
-        Stop::BatteryExhausted => (outcome.battery_limited
-            && outcome.battery.terminal_power_w >= 0.0)
-            .then_some(outcome.battery_share),
+        Stop::Range { soc_min } => {
+            let after = outcome.battery.soc_after;
+            if outcome.battery_limited && outcome.battery.terminal_power_w >= 0.0 {
+                Some(outcome.battery_share)
+            } else {
+                (after <= soc_min).then(|| crossing_share(soc_before, after, soc_min))
+            }
+        }
     }
 }
 
@@ -103,15 +102,8 @@ fn crossing_share(before: f64, after: f64, stop: f64) -> f64 {
 impl CycleTotals {
     /// Adds a step (a `share` of it); `started` when the engine started in it.
     #[inline]
-    fn add(
-        &mut self,
-        step: &Step,
-        kind: StepKind,
-        s: &StepOutcome,
-        share: f64,
-        started: bool,
-        start_fuel_j: f64,
-    ) {
+    fn add(&mut self, record: &StepRecord<'_>, share: f64, started: bool, start_fuel_j: f64) {
+        let (step, s) = (record.step, record.outcome);
         let dt = step.dt_s * share;
         if started {
             self.engine_starts += 1;
@@ -140,7 +132,8 @@ impl CycleTotals {
         }
         self.over_speed_steps += usize::from(s.over_speed);
         self.battery_limited_steps += usize::from(s.battery_limited);
-        if kind == StepKind::Propulsion {
+        if record.kind == StepKind::Propulsion {
+            self.demand_j += record.force_n * step.speed_mps * dt;
             if let Some(gear) = s.gear {
                 self.gear_time_s[gear] += dt;
             }

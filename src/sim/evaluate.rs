@@ -17,12 +17,8 @@ use crate::requirement::RequirementCheck;
 use crate::sim::hybrid::{self, HybridCycleReport, UfInputs};
 use crate::sim::performance::{self, Performance};
 use crate::sim::range;
-use crate::sim::wheels::WheelSums;
 use crate::units::{mpg_from_l_per_100km, wh_per_km};
 use crate::vehicle::{MassBreakdown, Vehicle};
-
-/// Cycle passes after which a range test gives up (a vehicle that gains charge).
-const MAX_RANGE_PASSES: usize = 1_000_000;
 
 /// Results of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -50,8 +46,8 @@ pub struct CycleReport {
     pub trace_miss_energy_wh: f64,
     /// Largest power deficit at the wheels, kW.
     pub trace_miss_max_deficit_kw: f64,
-    /// Wheel energy not delivered, % of the cycle's propulsion energy at
-    /// the wheels.
+    /// Wheel energy not delivered, % of the propulsion energy the passes
+    /// run demanded at the wheels.
     pub trace_miss_energy_pct: f64,
     /// Whether no step needed a machine beyond its speed limit.
     pub drivable: bool,
@@ -232,18 +228,13 @@ pub fn performance<P: Powertrain>(vehicle: &Vehicle<P>, powertrain: &P) -> Perfo
 
 fn cycle_report<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, cycle: &PreparedCycle) -> CycleReport {
     let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
-    let mut report = if pt.hybrid().is_some() {
+    if pt.hybrid().is_some() {
         hybrid_cycle(vehicle, pt, &forces)
     } else if pt.storage().is_some() {
         electric_cycle(vehicle, pt, &forces)
     } else {
         conventional_cycle(vehicle, pt, &forces)
-    };
-    let demand_j = WheelSums::of_cycle(&forces, vehicle.test_mass_kg()).propulsion_j;
-    if demand_j > 0.0 {
-        report.trace_miss_energy_pct = 100.0 * report.trace_miss_energy_wh * 3600.0 / demand_j;
     }
-    report
 }
 
 /// The pass a cycle report or trace runs first: from the top of the pack's
@@ -291,7 +282,7 @@ fn conventional_cycle<P: Powertrain>(
                 .collect(),
             shaft_wh_per_km: wh_per_km(t.shaft_j, distance_m),
         }),
-        ..CycleReport::empty(distance_m).with_misses(&t.misses, true)
+        ..CycleReport::empty(distance_m).with_misses(&t.misses, true, t.demand_j)
     }
 }
 
@@ -313,7 +304,7 @@ fn electric_cycle<P: Powertrain>(
     CycleReport {
         energy_wh_per_km: ac,
         ghg_g_per_km: ac * vehicle.grid_ghg_g_per_kwh / 1000.0,
-        range_km: range::range_m(pt, forces, &pass, MAX_RANGE_PASSES) / 1000.0,
+        range_km: range::range_m(pt, forces, &pass, storage.window.min) / 1000.0,
         electric: Some(ElectricCycleReport {
             electricity_dc_wh_per_km: dc,
             electricity_ac_wh_per_km: ac,
@@ -322,7 +313,7 @@ fn electric_cycle<P: Powertrain>(
             over_speed_steps: t.over_speed_steps,
             battery_limited_steps: t.battery_limited_steps,
         }),
-        ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0)
+        ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0, t.demand_j)
     }
 }
 
@@ -349,12 +340,13 @@ fn hybrid_cycle<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, forces: &CycleForce
     let report = HybridCycleReport::new(&cd, &cs, &inputs);
     let mut misses = cd.misses;
     misses.merge(&cs.first.misses);
+    let demand_j = cd.demand_j + cs.first.demand_j;
     CycleReport {
         energy_wh_per_km: report.uf_total_wh_per_km,
         ghg_g_per_km: report.uf_ghg_g_per_km,
         range_km: report.total_range_km,
         hybrid: Some(report),
-        ..CycleReport::empty(distance_m).with_misses(&misses, true)
+        ..CycleReport::empty(distance_m).with_misses(&misses, true, demand_j)
     }
 }
 
@@ -376,10 +368,16 @@ impl CycleReport {
         }
     }
 
-    fn with_misses(mut self, misses: &TraceMisses, drivable: bool) -> Self {
+    /// The misses of the passes run, whose propulsion steps demanded
+    /// `demand_j` at the wheels (the share is of that demand: a hybrid's
+    /// CD passes and CS run together).
+    fn with_misses(mut self, misses: &TraceMisses, drivable: bool, demand_j: f64) -> Self {
         self.trace_miss_steps = misses.steps;
         self.trace_miss_energy_wh = misses.energy_j / 3600.0;
         self.trace_miss_max_deficit_kw = misses.max_deficit_w / 1000.0;
+        if demand_j > 0.0 {
+            self.trace_miss_energy_pct = 100.0 * self.trace_miss_energy_wh * 3600.0 / demand_j;
+        }
         self.drivable = drivable;
         self
     }

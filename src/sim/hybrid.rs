@@ -51,6 +51,8 @@ pub struct CdRun {
     pub engine_starts: usize,
     /// Trace misses over the CD run.
     pub misses: TraceMisses,
+    /// Wheel work the propulsion steps of the CD run demanded, J.
+    pub demand_j: f64,
 }
 
 /// How the CS result was balanced.
@@ -111,6 +113,7 @@ pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64
         cd.range_m += t.distance_m;
         cd.engine_starts += t.engine_starts;
         cd.misses.merge(&t.misses);
+        cd.demand_j += t.demand_j;
         cd.passes.push(CdPass {
             distance_m: t.distance_m,
             fuel_j: t.fuel_j,

@@ -85,8 +85,7 @@ fn default_max_trace_miss_pct() -> f64 {
     DEFAULT_MAX_TRACE_MISS_PCT
 }
 
-/// Default share of a cycle's wheel energy a feasible design may miss, %.
-pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
+pub use crate::metrics::DEFAULT_MAX_TRACE_MISS_PCT;
 
 /// A grid sweep of a vehicle file: the design problem of its `[sweep]`
 /// table and the grid that solves it.

@@ -14,16 +14,26 @@ pub fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
     );
 }
 
-/// Asserts each named `performance` figure of a `simulate` JSON report.
+/// Asserts `actual` rounds to the golden value `printed` at its printed
+/// digits: |actual − printed| ≤ half a unit of its last digit.
 #[track_caller]
-pub fn assert_performance(report: &serde_json::Value, expected: &[(&str, f64)], rel: f64) {
+pub fn assert_printed(what: &str, actual: f64, printed: &str) {
+    let expected: f64 = printed.parse().unwrap();
+    let decimals = printed.split_once('.').map_or(0, |(_, f)| f.len());
+    let half_unit = 0.5 * 10f64.powi(-(decimals as i32));
+    assert!(
+        (actual - expected).abs() <= half_unit * (1.0 + 1e-9),
+        "{what}: got {actual}, printed golden {printed} (off by {:.3} units of the last digit)",
+        (actual - expected).abs() / (2.0 * half_unit)
+    );
+}
+
+/// Asserts each named `performance` figure of a `simulate` JSON report
+/// rounds to its printed golden value.
+#[track_caller]
+pub fn assert_performance_printed(report: &serde_json::Value, expected: &[(&str, &str)]) {
     for (name, value) in expected {
-        assert_rel(
-            name,
-            report["performance"][name].as_f64().unwrap(),
-            *value,
-            rel,
-        );
+        assert_printed(name, report["performance"][name].as_f64().unwrap(), value);
     }
 }
 

@@ -6,13 +6,16 @@ use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
 
-use crate::common::{assert_performance, assert_rel, pass, pevsize_error, pevsize_json, vehicle};
+use crate::common::{
+    assert_performance_printed, assert_printed, assert_rel, pass, pevsize_error, pevsize_json,
+    vehicle,
+};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
 /// fuel Wh/km, L/100 km, mpg, GHG g/km, mean engine efficiency, range km;
 /// columns udds505, hwfet, us06_city, us06_highway, weighted.
-type Golden = [[f64; 5]; 6];
+type Golden = [[&'static str; 5]; 6];
 const ROWS: [&str; 6] = [
     "fuel_wh_per_km",
     "fuel_l_per_100km",
@@ -23,49 +26,48 @@ const ROWS: [&str; 6] = [
 ];
 
 const PHYSICAL: Golden = [
-    [951.270, 699.406, 1228.58, 790.344, 887.453],
-    [11.1465, 8.19529, 14.3959, 9.26086, 10.3987],
-    [21.1021, 28.7012, 16.3390, 25.3988, 22.6195],
-    [317.724, 233.602, 410.346, 263.975, 296.409],
-    [0.325083, 0.321128, 0.338538, 0.331578, 0.329919],
-    [339.568, 461.850, 262.922, 408.709, 363.986],
+    ["951.270", "699.406", "1228.58", "790.344", "887.453"],
+    ["11.1465", "8.19529", "14.3959", "9.26086", "10.3987"],
+    ["21.1021", "28.7012", "16.3390", "25.3988", "22.6195"],
+    ["317.724", "233.602", "410.346", "263.975", "296.409"],
+    ["0.325083", "0.321128", "0.338538", "0.331578", "0.329919"],
+    ["339.568", "461.850", "262.922", "408.709", "363.986"],
 ];
 const PHYSICAL_MISSES: [u64; 4] = [0, 0, 2, 2];
 
 const STUDY: Golden = [
-    [1102.25, 868.937, 1286.12, 829.951, 977.459],
-    [12.9156, 10.1818, 15.0701, 9.72495, 11.4534],
-    [18.2116, 23.1015, 15.6080, 24.1867, 20.5367],
-    [368.151, 290.225, 429.564, 277.204, 326.471],
-    [0.209977, 0.193977, 0.296771, 0.257393, 0.242375],
-    [293.056, 371.743, 251.160, 389.205, 330.470],
+    ["1102.25", "868.937", "1286.12", "829.951", "977.459"],
+    ["12.9156", "10.1818", "15.0701", "9.72495", "11.4534"],
+    ["18.2116", "23.1015", "15.6080", "24.1867", "20.5367"],
+    ["368.151", "290.225", "429.564", "277.204", "326.471"],
+    ["0.209977", "0.193977", "0.296771", "0.257393", "0.242375"],
+    ["293.056", "371.743", "251.160", "389.205", "330.470"],
 ];
 const STUDY_MISSES: [u64; 4] = [0, 0, 3, 3];
 
 /// 0-60 mph s, 0-100 km/h s, 50-70 mph s, top speed km/h, gradeability %.
-const WOT: [(&str, f64); 5] = [
-    ("accel_0_60_mph_s", 9.85220),
-    ("accel_0_100_kph_s", 10.4298),
-    ("passing_50_70_mph_s", 5.70734),
-    ("top_speed_kph", 200.944),
-    ("gradeability_60mph_pct", 19.1504),
+const WOT: [(&str, &str); 5] = [
+    ("accel_0_60_mph_s", "9.85220"),
+    ("accel_0_100_kph_s", "10.4298"),
+    ("passing_50_70_mph_s", "5.70734"),
+    ("top_speed_kph", "200.944"),
+    ("gradeability_60mph_pct", "19.1504"),
 ];
 
+/// Compares with MODEL.md §18 to its printed digits.
 fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) {
-    const TOL: f64 = 0.005;
-    assert_rel(
+    assert_printed(
         "test mass",
         report["mass_kg"]["test"].as_f64().unwrap(),
-        1695.54,
-        1e-5,
+        "1695.54",
     );
     for (r, row) in ROWS.iter().enumerate() {
         for (c, cycle) in CYCLES.iter().enumerate() {
             let value = report["cycles"][cycle][row].as_f64().unwrap();
-            assert_rel(&format!("{cycle} {row}"), value, golden[r][c], TOL);
+            assert_printed(&format!("{cycle} {row}"), value, golden[r][c]);
         }
         let weighted = report["weighted"][row].as_f64().unwrap();
-        assert_rel(&format!("weighted {row}"), weighted, golden[r][4], TOL);
+        assert_printed(&format!("weighted {row}"), weighted, golden[r][4]);
     }
     for (cycle, expected) in CYCLES.iter().zip(misses) {
         assert_eq!(
@@ -73,7 +75,7 @@ fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) 
             "{cycle} trace misses"
         );
     }
-    assert_performance(report, &WOT, TOL);
+    assert_performance_printed(report, &WOT);
 }
 
 #[test]

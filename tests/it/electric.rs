@@ -8,43 +8,45 @@ use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use proptest::prelude::*;
 
-use crate::common::{assert_performance, assert_rel, pevsize_error, pevsize_json, vehicle};
+use crate::common::{
+    assert_performance_printed, assert_printed, assert_rel, pevsize_error, pevsize_json, vehicle,
+};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
+/// Compares with MODEL.md §18 to its printed digits.
 fn check_bev_6to1(report: &serde_json::Value) {
-    const TOL: f64 = 0.005;
-    let golden: [(&str, [f64; 5]); 3] = [
+    let golden: [(&str, [&str; 5]); 3] = [
         (
             "electricity_dc_wh_per_km",
-            [171.538, 163.208, 233.114, 215.011, 198.722],
+            ["171.538", "163.208", "233.114", "215.011", "198.722"],
         ),
         (
             "electricity_ac_wh_per_km",
-            [190.598, 181.342, 259.015, 238.901, 220.802],
+            ["190.598", "181.342", "259.015", "238.901", "220.802"],
         ),
-        ("range_km", [234.037, 246.267, 171.830, 185.971, 201.577]),
+        (
+            "range_km",
+            ["234.037", "246.267", "171.830", "185.971", "201.577"],
+        ),
     ];
-    assert_rel(
+    assert_printed(
         "test mass",
         report["mass_kg"]["test"].as_f64().unwrap(),
-        2046.59,
-        1e-5,
+        "2046.59",
     );
     for (row, values) in golden {
         for (cycle, expected) in CYCLES.iter().zip(values) {
-            assert_rel(
+            assert_printed(
                 &format!("{cycle} {row}"),
                 report["cycles"][cycle][row].as_f64().unwrap(),
                 expected,
-                TOL,
             );
         }
-        assert_rel(
+        assert_printed(
             &format!("weighted {row}"),
             report["weighted"][row].as_f64().unwrap(),
             values[4],
-            TOL,
         );
     }
     for (cycle, misses) in CYCLES.iter().zip([0, 0, 9, 9]) {
@@ -56,13 +58,13 @@ fn check_bev_6to1(report: &serde_json::Value) {
         assert_eq!(report["cycles"][cycle]["soc_start"], 0.95, "{cycle}");
     }
     let perf = [
-        ("accel_0_60_mph_s", 13.7867),
-        ("accel_0_100_kph_s", 14.7232),
-        ("passing_50_70_mph_s", 8.63058),
-        ("top_speed_kph", 153.058),
-        ("gradeability_60mph_pct", 10.7584),
+        ("accel_0_60_mph_s", "13.7867"),
+        ("accel_0_100_kph_s", "14.7232"),
+        ("passing_50_70_mph_s", "8.63058"),
+        ("top_speed_kph", "153.058"),
+        ("gradeability_60mph_pct", "10.7584"),
     ];
-    assert_performance(report, &perf, TOL);
+    assert_performance_printed(report, &perf);
 }
 
 #[test]
@@ -269,4 +271,30 @@ fn bad_battery_and_motor_inputs_name_file_key_and_problem() {
             "{err:?} should start with {expected:?}"
         );
     }
+}
+
+#[test]
+fn requirements_fail_on_cycles_the_car_cannot_follow_and_say_which() {
+    // Issue 9 #4: the 9:1 BEV cannot drive US06 (its motor's 7000 rpm), so
+    // its weighted consumption must not pass a requirement.
+    let report = pevsize_json(&[
+        "simulate",
+        vehicle("bev.toml").to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let energy = &report["requirements"]["energy_wh_per_km"];
+    assert!(energy["value"].as_f64().unwrap() < energy["target"].as_f64().unwrap());
+    assert_eq!(energy["pass"], false, "{energy}");
+    assert_eq!(
+        energy["not_followed"],
+        serde_json::json!(["us06_city", "us06_highway"])
+    );
+    assert_eq!(report["cycles"]["us06_highway"]["drivable"], false);
+    let grade = &report["requirements"]["sustained_grade_pct"];
+    assert_eq!(
+        grade["pass"], true,
+        "performance does not depend on cycles: {grade}"
+    );
+    assert!(grade.get("not_followed").is_none());
 }

@@ -311,3 +311,28 @@ fn the_thermostat_baseline_runs_and_uses_more_fuel_than_ecms() {
         assert!(t > e, "{cycle}: thermostat {t} vs ECMS {e}");
     }
 }
+
+#[test]
+fn the_trace_miss_share_of_a_hybrid_is_of_the_demand_of_every_pass_counted() {
+    // Issue 9 #3: misses summed over every CD pass and the CS run used to be
+    // divided by one pass's demand (a small-motor design read 5.3 % on
+    // us06_city while each pass missed about 0.3 %).
+    let small = variant(
+        "phev.toml",
+        "[engine]\ndisplacement_l = 1.0\n[motor]\npower_scale = 0.6\n[battery]\nseries = 84\nparallel = 3\n[transmission]\nfinal_drive = 4.2\n",
+    );
+    let cs_only = variant(
+        "phev.toml",
+        "[engine]\ndisplacement_l = 1.0\n[motor]\npower_scale = 0.6\n[battery]\nseries = 84\nparallel = 3\n[transmission]\nfinal_drive = 4.2\n[hybrid]\nplug_in = false\n",
+    );
+    let share = |car: &Vehicle| {
+        let r = pevsize::evaluate(car).unwrap();
+        r.cycles[2].1.trace_miss_energy_pct
+    };
+    let (all_passes, one_run) = (share(&small), share(&cs_only));
+    assert!(one_run > 0.0 && one_run < 1.0, "{one_run}");
+    assert!(
+        all_passes < 2.0 * one_run,
+        "the share over CD passes and the CS run ({all_passes} %) is of their whole demand"
+    );
+}

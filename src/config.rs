@@ -23,45 +23,149 @@ pub fn file_stem(path: &Path) -> String {
         .map_or_else(|| "vehicle".into(), |s| s.to_string_lossy().into_owned())
 }
 
-/// Reads a vehicle file and every file it extends into one merged table.
-pub fn load_table(path: &Path) -> Result<toml::Table> {
-    load_chain(path, &mut Vec::new())
+/// Largest input file read, bytes (16 MiB): far above any vehicle, cell or
+/// cycle file, far below what would exhaust memory.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// Longest `extends` chain, files: real chains are a handful deep.
+pub const MAX_EXTENDS_DEPTH: usize = 64;
+
+/// Reads an input file as UTF-8 text: a regular file (following symlinks)
+/// of at most [`MAX_FILE_BYTES`]. Every input file is read through here.
+pub fn read_text(path: &Path) -> Result<String> {
+    let io_error = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let kind = std::fs::metadata(path).map_err(io_error)?.file_type();
+    if !kind.is_file() {
+        return Err(io_error(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("is not a regular file (it is {})", file_kind(kind)),
+        )));
+    }
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(
+            std::fs::File::open(path).map_err(io_error)?,
+            MAX_FILE_BYTES + 1,
+        ),
+        &mut bytes,
+    )
+    .map_err(io_error)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(io_error(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("is larger than {} MiB", MAX_FILE_BYTES >> 20),
+        )));
+    }
+    String::from_utf8(bytes).map_err(|_| {
+        io_error(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "is not UTF-8 text",
+        ))
+    })
 }
 
-fn load_chain(path: &Path, visiting: &mut Vec<PathBuf>) -> Result<toml::Table> {
-    let shown = path.display().to_string();
-    let canonical = path.canonicalize().map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    if visiting.contains(&canonical) {
-        return Err(
-            Error::invalid(EXTENDS_KEY, "files extend each other in a cycle").in_file(shown),
-        );
-    }
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut table = parse_table(&text).map_err(|e| e.in_file(shown.clone()))?;
-    resolve_paths(&mut table, path.parent().unwrap_or(Path::new(".")));
-    let Some(base) = table.remove(EXTENDS_KEY) else {
-        return Ok(table);
-    };
-    let base = base.as_str().ok_or_else(|| {
-        Error::invalid(EXTENDS_KEY, "must be a file path string").in_file(shown.clone())
-    })?;
-    let base_path = path.parent().unwrap_or(Path::new(".")).join(base);
-    visiting.push(canonical);
-    let mut merged = load_chain(&base_path, visiting).map_err(|e| match e {
-        Error::Io { .. } => {
-            Error::invalid(EXTENDS_KEY, format!("cannot read base file: {e}")).in_file(shown)
-        }
+/// [`read_text`] for the file `path` named by `key` of another file, a
+/// `what` (`cell file`): errors name the key and say why the file cannot be
+/// read.
+pub fn read_text_for(key: &str, what: &str, path: &Path) -> Result<String> {
+    read_text(path).map_err(|e| match e {
+        Error::Io { path, source } => Error::invalid(
+            key,
+            format!("cannot read {what} {}: {source}", path.display()),
+        ),
         other => other,
-    })?;
-    visiting.pop();
-    merge_into(&mut merged, table);
+    })
+}
+
+fn file_kind(kind: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_char_device() {
+            return "a character device";
+        }
+        if kind.is_block_device() {
+            return "a block device";
+        }
+        if kind.is_fifo() {
+            return "a named pipe";
+        }
+        if kind.is_socket() {
+            return "a socket";
+        }
+    }
+    if kind.is_dir() {
+        "a folder"
+    } else {
+        "not a file"
+    }
+}
+
+/// Reads a vehicle file and every file it extends into one merged table.
+///
+/// The chain is followed in a loop (no recursion), at most
+/// [`MAX_EXTENDS_DEPTH`] files deep; a file met twice is a cycle.
+pub fn load_table(path: &Path) -> Result<toml::Table> {
+    let mut chain = vec![read_table(path, &read_text(path)?)?];
+    let mut seen = std::collections::HashSet::new();
+    let mut current = path.to_path_buf();
+    loop {
+        let shown = current.display().to_string();
+        let canonical = current.canonicalize().map_err(|source| Error::Io {
+            path: current.clone(),
+            source,
+        })?;
+        if !seen.insert(canonical) {
+            return Err(
+                Error::invalid(EXTENDS_KEY, "files extend each other in a cycle").in_file(shown),
+            );
+        }
+        let Some(base) = base_path(
+            &current,
+            chain.last_mut().expect("the chain starts with a file"),
+        )
+        .map_err(|e| e.in_file(shown.clone()))?
+        else {
+            break;
+        };
+        if chain.len() == MAX_EXTENDS_DEPTH {
+            return Err(Error::invalid(
+                EXTENDS_KEY,
+                format!("the chain of base files is more than {MAX_EXTENDS_DEPTH} files deep"),
+            )
+            .in_file(shown));
+        }
+        let text = read_text_for(EXTENDS_KEY, "base file", &base).map_err(|e| e.in_file(shown))?;
+        chain.push(read_table(&base, &text)?);
+        current = base;
+    }
+    let mut merged = chain.pop().expect("the chain starts with a file");
+    while let Some(overlay) = chain.pop() {
+        merge_into(&mut merged, overlay);
+    }
     Ok(merged)
+}
+
+/// Parses the file `path` (read as `text`), its relative paths resolved.
+fn read_table(path: &Path, text: &str) -> Result<toml::Table> {
+    let mut table = parse_table(text).map_err(|e| e.in_file(path.display().to_string()))?;
+    resolve_paths(&mut table, path.parent().unwrap_or(Path::new(".")));
+    Ok(table)
+}
+
+/// Takes the `extends` key out of the table of file `path`: the base file's
+/// path, relative to `path`'s folder.
+fn base_path(path: &Path, table: &mut toml::Table) -> Result<Option<PathBuf>> {
+    let Some(base) = table.remove(EXTENDS_KEY) else {
+        return Ok(None);
+    };
+    let base = base
+        .as_str()
+        .ok_or_else(|| Error::invalid(EXTENDS_KEY, "must be a file path string"))?;
+    Ok(Some(path.parent().unwrap_or(Path::new(".")).join(base)))
 }
 
 /// Dotted keys whose string values are file paths relative to the file that
@@ -146,6 +250,91 @@ mod tests {
         assert_eq!(base["a"]["x"].as_integer(), Some(1));
         assert_eq!(base["a"]["y"].as_array().unwrap().len(), 1);
         assert_eq!(base["b"]["z"].as_integer(), Some(3));
+    }
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn only_regular_files_of_bounded_size_are_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let message = |path: &Path| {
+            let Err(Error::Io { source, .. }) = read_text(path) else {
+                panic!("{} should not be read", path.display())
+            };
+            source.to_string()
+        };
+        assert_eq!(
+            message(Path::new("/dev/zero")),
+            "is not a regular file (it is a character device)"
+        );
+        assert_eq!(
+            message(dir.path()),
+            "is not a regular file (it is a folder)"
+        );
+        let big = dir.path().join("big.toml");
+        std::fs::File::create(&big)
+            .unwrap()
+            .set_len(MAX_FILE_BYTES + 1)
+            .unwrap();
+        assert_eq!(message(&big), "is larger than 16 MiB");
+        std::fs::write(&big, b"a = \"\xff\"").unwrap();
+        assert_eq!(message(&big), "is not UTF-8 text");
+        let fine = write(dir.path(), "fine.toml", "a = 1\n");
+        assert_eq!(read_text(&fine).unwrap(), "a = 1\n");
+    }
+
+    #[test]
+    fn a_base_file_that_is_a_device_is_named_under_extends() {
+        let dir = tempfile::tempdir().unwrap();
+        let car = write(dir.path(), "car.toml", "extends = \"/dev/zero\"\n");
+        let err = load_table(&car).unwrap_err().to_string();
+        assert!(err.ends_with("car.toml"), "{err}");
+        let Err(Error::InFile { source, .. }) = load_table(&car) else {
+            panic!()
+        };
+        assert_eq!(
+            source.to_string(),
+            "extends: cannot read base file /dev/zero: is not a regular file (it is a character device)"
+        );
+    }
+
+    #[test]
+    fn extends_chains_are_merged_in_order_and_bounded() {
+        let dir = tempfile::tempdir().unwrap();
+        let depth = MAX_EXTENDS_DEPTH;
+        for i in 0..depth {
+            let base = if i + 1 < depth {
+                format!("extends = \"f{}.toml\"\n", i + 1)
+            } else {
+                String::new()
+            };
+            write(
+                dir.path(),
+                &format!("f{i}.toml"),
+                &format!("{base}[a]\nx{i} = {i}\ny = {i}\n"),
+            );
+        }
+        let table = load_table(&dir.path().join("f0.toml")).unwrap();
+        assert_eq!(
+            table["a"]["y"].as_integer(),
+            Some(0),
+            "the nearest file wins"
+        );
+        assert_eq!(table["a"]["x63"].as_integer(), Some(63));
+        write(dir.path(), "deeper.toml", "extends = \"f0.toml\"\n");
+        let Err(Error::InFile { file, source }) = load_table(&dir.path().join("deeper.toml"))
+        else {
+            panic!()
+        };
+        assert!(file.ends_with("f62.toml"), "{file}");
+        assert_eq!(
+            source.to_string(),
+            "extends: the chain of base files is more than 64 files deep"
+        );
     }
 
     #[test]

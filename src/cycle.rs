@@ -11,11 +11,15 @@ use std::path::Path;
 use std::str::FromStr;
 use std::sync::OnceLock;
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
 
 /// Highest plausible cycle speed, m/s (540 km/h): anything faster is a unit slip.
 pub const MAX_SPEED_MPS: f64 = 150.0;
+
+/// Most samples a resampled cycle may have (10 million: a 1 h cycle at
+/// 0.36 ms).
+pub const MAX_RESAMPLED_SAMPLES: f64 = 1e7;
 
 /// A sampled speed trace: strictly increasing times, speeds ≥ 0, road grade.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,21 +63,24 @@ impl DriveCycle {
                 return Err(fail(format!(
                     "time must increase strictly: sample {} is {} s after {} s",
                     i + 1,
-                    w[1],
-                    w[0]
+                    short(w[1]),
+                    short(w[0])
                 )));
             }
         }
         if let Some(i) = speed_mps.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(fail(format!("speed at sample {i} is {}", speed_mps[i])));
+            return Err(fail(format!(
+                "speed at sample {i} is {}",
+                short(speed_mps[i])
+            )));
         }
         if let Some(i) = grade.iter().position(|g| !g.is_finite()) {
-            return Err(fail(format!("grade at sample {i} is {}", grade[i])));
+            return Err(fail(format!("grade at sample {i} is {}", short(grade[i]))));
         }
         if let Some(i) = speed_mps.iter().position(|v| *v > MAX_SPEED_MPS) {
             return Err(fail(format!(
                 "speed at sample {i} is {} m/s, above the {MAX_SPEED_MPS} m/s a road vehicle cycle can have (wrong unit?)",
-                speed_mps[i]
+                short(speed_mps[i])
             )));
         }
         if speed_mps.iter().all(|v| *v == 0.0) {
@@ -90,10 +97,7 @@ impl DriveCycle {
     /// Reads a cycle file; the cycle is named after the file stem. Errors name
     /// the file and, for content errors, the line.
     pub fn from_csv_path(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::config::read_text(path)?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -117,7 +121,11 @@ impl DriveCycle {
                 if t <= last {
                     return Err(Error::Line {
                         line,
-                        message: format!("time {t} s does not come after {last} s"),
+                        message: format!(
+                            "time {} s does not come after {} s",
+                            short(t),
+                            short(last)
+                        ),
                     });
                 }
             }
@@ -224,8 +232,10 @@ impl DriveCycle {
             return Err(Error::invalid(
                 "simulation.dt_s",
                 format!(
-                    "{dt_s} s is coarser than the cycle `{}` step of {min_step_s} s; only finer steps are supported",
-                    self.name
+                    "{} s is coarser than the cycle `{}` step of {} s; only finer steps are supported",
+                    short(dt_s),
+                    self.name,
+                    short(min_step_s)
                 ),
             ));
         }
@@ -234,7 +244,19 @@ impl DriveCycle {
         }
         let t0 = self.time_s[0];
         let t_end = self.time_s[self.len() - 1];
-        let count = ((t_end - t0) / dt_s + 1e-9).floor() as usize;
+        let steps = (t_end - t0) / dt_s;
+        if steps >= MAX_RESAMPLED_SAMPLES {
+            return Err(Error::invalid(
+                "simulation.dt_s",
+                format!(
+                    "{} s would split the cycle `{}` into more than {} steps",
+                    short(dt_s),
+                    self.name,
+                    short(MAX_RESAMPLED_SAMPLES)
+                ),
+            ));
+        }
+        let count = (steps + 1e-9).floor() as usize;
         let mut time_s: Vec<f64> = (0..=count).map(|i| t0 + i as f64 * dt_s).collect();
         if t_end - time_s[count] > 1e-9 * dt_s {
             time_s.push(t_end);
@@ -282,12 +304,12 @@ impl Columns {
     fn from_header(header: &csv::StringRecord) -> Result<Self> {
         let (mut time, mut speed, mut grade) = (None, None, None);
         for (i, name) in header.iter().enumerate() {
-            match name {
-                "time_s" => time = Some(i),
-                "speed_mps" => speed = Some((i, 1.0)),
-                "speed_kph" => speed = Some((i, MPS_PER_KPH)),
-                "speed_mph" => speed = Some((i, MPS_PER_MPH)),
-                "grade" => grade = Some(i),
+            let taken = match name {
+                "time_s" => time.replace(i).is_some(),
+                "speed_mps" => speed.replace((i, 1.0)).is_some(),
+                "speed_kph" => speed.replace((i, MPS_PER_KPH)).is_some(),
+                "speed_mph" => speed.replace((i, MPS_PER_MPH)).is_some(),
+                "grade" => grade.replace(i).is_some(),
                 other => {
                     return Err(Error::Line {
                         line: 1,
@@ -296,6 +318,14 @@ impl Columns {
                         ),
                     })
                 }
+            };
+            if taken {
+                return Err(Error::Line {
+                    line: 1,
+                    message: format!(
+                        "column `{name}` comes after another column of the same quantity (give one time_s, one of speed_mps|speed_kph|speed_mph, at most one grade)"
+                    ),
+                });
             }
         }
         let missing = |what: &str| Error::Line {
@@ -325,7 +355,7 @@ impl Columns {
             } else {
                 Err(Error::Line {
                     line,
-                    message: format!("{what} is {value}"),
+                    message: format!("{what} is {}", short(value)),
                 })
             }
         };
@@ -334,7 +364,7 @@ impl Columns {
         if speed < 0.0 {
             return Err(Error::Line {
                 line,
-                message: format!("speed {speed} is negative"),
+                message: format!("speed {} is negative", short(speed)),
             });
         }
         let grade = match self.grade {
@@ -559,6 +589,43 @@ mod tests {
             error_of("time_s,speed_mps\n0,0\n1,2,3\n"),
             "line 3: has 3 fields, the header has 2"
         );
+    }
+
+    #[test]
+    fn a_header_gives_each_quantity_once() {
+        for header in [
+            "time_s,speed_mps,speed_kph",
+            "time_s,speed_mph,speed_mph",
+            "time_s,time_s,speed_mps",
+            "time_s,speed_mps,grade,grade",
+        ] {
+            let err = error_of(&format!("{header}\n0,0,0,0\n1,1,1,1\n"));
+            assert!(err.starts_with("line 1: column `"), "{err}");
+            assert!(err.contains("same quantity"), "{err}");
+        }
+    }
+
+    #[test]
+    fn huge_numbers_print_short() {
+        assert_eq!(
+            error_of("time_s,speed_mps\n0,0\n1,-1e300\n"),
+            "line 3: speed -1e300 is negative"
+        );
+        assert_eq!(
+            error_of("time_s,speed_mps\n1e300,0\n1e-300,1\n"),
+            "line 3: time 1e-300 s does not come after 1e300 s"
+        );
+    }
+
+    #[test]
+    fn resampling_has_a_step_count_bound() {
+        let c = DriveCycle::from_csv_str("r", "time_s,speed_mps\n0,0\n1000,2\n").unwrap();
+        let err = c.resampled(1e-9).unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "simulation.dt_s: 1e-9 s would split the cycle `r` into more than 10000000 steps"
+        );
+        assert_eq!(c.resampled(1e-3).unwrap().len(), 1_000_001);
     }
 
     #[test]

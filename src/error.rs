@@ -91,6 +91,18 @@ impl Error {
     }
 }
 
+/// `x` in a short form for messages: plain decimals for everyday
+/// magnitudes (`0.25`, `6700`), scientific notation beyond them (`1e300`,
+/// `1e-300`) instead of hundreds of digits.
+pub fn short(x: f64) -> String {
+    let magnitude = x.abs();
+    if magnitude == 0.0 || !magnitude.is_finite() || (1e-4..1e15).contains(&magnitude) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Checks that `value` is finite and strictly positive.
 pub fn require_positive(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
@@ -98,7 +110,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must be a positive number, got {value}"),
+            format!("must be a positive number, got {}", short(value)),
         ))
     }
 }
@@ -110,7 +122,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must be zero or positive, got {value}"),
+            format!("must be zero or positive, got {}", short(value)),
         ))
     }
 }
@@ -122,7 +134,45 @@ pub fn require_in_range(field: &str, value: f64, low: f64, high: f64) -> Result<
     } else {
         Err(Error::invalid(
             field,
-            format!("must be at least {low} and below {high}, got {value}"),
+            format!(
+                "must be at least {} and below {}, got {}",
+                short(low),
+                short(high),
+                short(value)
+            ),
         ))
+    }
+}
+
+/// Checks that `value` is finite and at least `low`.
+pub fn require_at_least(field: &str, value: f64, low: f64) -> Result<()> {
+    if value.is_finite() && value >= low {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("must be at least {}, got {}", short(low), short(value)),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(short(1e300), "1e300");
+        assert_eq!(short(-1e-300), "-1e-300");
+        assert_eq!(short(0.25), "0.25");
+        assert_eq!(short(6700.0), "6700");
+        assert_eq!(short(-0.0), "-0");
+        assert_eq!(short(f64::NAN), "NaN");
+        let err = require_positive("a.b", -1e300).unwrap_err().to_string();
+        assert_eq!(err, "a.b: must be a positive number, got -1e300");
+        let err = require_in_range("a.b", 1e-300, 0.5, 1e300)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "a.b: must be at least 0.5 and below 1e300, got 1e-300");
     }
 }

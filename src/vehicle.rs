@@ -11,7 +11,7 @@ use crate::components::motor::{Motor, MotorSpec};
 use crate::components::transmission::{Shift, Transmission, TransmissionSpec};
 use crate::components::{CycleForces, Glider};
 use crate::config;
-use crate::error::{require_non_negative, require_positive, Error, Result};
+use crate::error::{require_at_least, require_non_negative, require_positive, Error, Result};
 use crate::kinematics::Scheme;
 use crate::metrics::{Fuel, Requirements};
 use crate::powertrain::control::{ControlSettings, Strategy};
@@ -67,7 +67,7 @@ impl Simulation {
         if let Some(dt_s) = self.dt_s {
             require_positive("simulation.dt_s", dt_s)?;
         }
-        require_positive("simulation.wot_dt_s", self.wot_dt_s)?;
+        require_at_least("simulation.wot_dt_s", self.wot_dt_s, 1e-4)?; // ≤ 1.2e6 Euler steps per run
         require_non_negative("simulation.min_rpm_in_gear_rpm", self.min_rpm_in_gear_rpm)
     }
 }

@@ -265,12 +265,7 @@ impl CellSource {
             CellSource::File(path) => base_dir.join(path),
         };
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            Error::invalid(
-                "battery.cell",
-                format!("cannot read cell file {shown}: {e}"),
-            )
-        })?;
+        let text = config::read_text_for("battery.cell", "cell file", &path)?;
         let spec = CellSpec::from_toml(&text).map_err(|e| in_cell_table(e).in_file(&shown))?;
         spec.build().map_err(|e| e.in_file(shown))
     }

@@ -19,10 +19,10 @@ use std::ops::Range;
 
 use serde::Deserialize;
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 
 /// Most values one range axis may have.
-const MAX_AXIS_VALUES: f64 = 1.0e7;
+const MAX_AXIS_VALUES: u64 = 10_000_000;
 /// Most decimals a range value is rounded to.
 const MAX_DECIMALS: usize = 15;
 
@@ -98,15 +98,37 @@ impl Axis {
             AxisValues::Float(v) => v[index].to_string(),
         }
     }
+}
 
-    /// Parses and checks one axis; `integer` says whether the field is a
-    /// TOML integer in the vehicle file.
-    pub(super) fn parse(spec: &AxisSpec, integer: bool) -> Result<Self> {
+/// An axis whose range values are not built yet: a grid's size is known,
+/// and checked, before any large allocation.
+struct Planned {
+    field: String,
+    path: String,
+    values: Plan,
+}
+
+enum Plan {
+    /// A `values` list, parsed.
+    List(AxisValues),
+    /// from + i·step for i < count.
+    IntegerRange { from: i64, step: i64, count: u64 },
+    /// from + i·step for i < count, rounded to `decimals`.
+    FloatRange {
+        from: f64,
+        step: f64,
+        count: u64,
+        decimals: usize,
+    },
+}
+
+impl Planned {
+    fn of(spec: &AxisSpec, integer: bool) -> Result<Self> {
         let field = format!("sweep.axes.{}", spec.path);
         let values = match (&spec.values, &spec.from, &spec.to, &spec.step) {
-            (Some(list), None, None, None) => list_values(&field, list, integer)?,
+            (Some(list), None, None, None) => Plan::List(list_values(&field, list, integer)?),
             (None, Some(from), Some(to), Some(step)) => {
-                range_values(&field, [from, to, step], integer)?
+                range_plan(&field, [from, to, step], integer)?
             }
             _ => {
                 return Err(Error::invalid(
@@ -115,14 +137,43 @@ impl Axis {
                 ))
             }
         };
-        let axis = Axis {
+        let planned = Planned {
+            field,
             path: spec.path.clone(),
             values,
         };
-        if axis.is_empty() {
-            return Err(Error::invalid(field, "the axis has no values"));
+        if planned.len() == 0 {
+            return Err(Error::invalid(planned.field, "the axis has no values"));
         }
-        Ok(axis)
+        Ok(planned)
+    }
+
+    /// Number of values.
+    fn len(&self) -> u64 {
+        match &self.values {
+            Plan::List(AxisValues::Integer(v)) => v.len() as u64,
+            Plan::List(AxisValues::Float(v)) => v.len() as u64,
+            Plan::IntegerRange { count, .. } | Plan::FloatRange { count, .. } => *count,
+        }
+    }
+
+    fn build(self) -> Result<Axis> {
+        let values = match self.values {
+            Plan::List(values) => values,
+            Plan::IntegerRange { from, step, count } => {
+                AxisValues::Integer((0..count as i64).map(|i| from + i * step).collect())
+            }
+            Plan::FloatRange {
+                from,
+                step,
+                count,
+                decimals,
+            } => float_range(&self.field, from, step, count, decimals)?,
+        };
+        Ok(Axis {
+            path: self.path,
+            values,
+        })
     }
 }
 
@@ -144,12 +195,20 @@ fn number(field: &str, value: &toml::Value) -> Result<Number> {
     }
 }
 
+/// Largest magnitude below which every whole f64 is exact, 2⁵³.
+const EXACT_INTEGER_LIMIT: f64 = 9_007_199_254_740_992.0;
+
+/// An integer, also when written as a whole float (`5.0`).
 fn as_integer(field: &str, n: Number) -> Result<i64> {
     match n {
         Number::Integer(i) => Ok(i),
+        Number::Float(x) if x.fract() == 0.0 && x.abs() <= EXACT_INTEGER_LIMIT => Ok(x as i64),
         Number::Float(x) => Err(Error::invalid(
             field,
-            format!("is an integer field, got the non-integer value {x}"),
+            format!(
+                "is an integer field, got the non-integer value {}",
+                short(x)
+            ),
         )),
     }
 }
@@ -181,13 +240,13 @@ fn list_values(field: &str, list: &[toml::Value], integer: bool) -> Result<AxisV
     Ok(values)
 }
 
-fn range_values(field: &str, bounds: [&toml::Value; 3], integer: bool) -> Result<AxisValues> {
+fn range_plan(field: &str, bounds: [&toml::Value; 3], integer: bool) -> Result<Plan> {
     let [from, to, step] = [0, 1, 2].map(|i| number(field, bounds[i]));
     let (from, to, step) = (from?, to?, step?);
     if as_float(step) <= 0.0 {
         return Err(Error::invalid(
             field,
-            format!("step must be positive, got {}", as_float(step)),
+            format!("step must be positive, got {}", short(as_float(step))),
         ));
     }
     if as_float(to) < as_float(from) {
@@ -195,37 +254,62 @@ fn range_values(field: &str, bounds: [&toml::Value; 3], integer: bool) -> Result
             field,
             format!(
                 "the range is empty: to ({}) is below from ({})",
-                as_float(to),
-                as_float(from)
+                short(as_float(to)),
+                short(as_float(from))
             ),
         ));
     }
+    let too_many = || {
+        Error::invalid(
+            field,
+            format!("the range has more than {MAX_AXIS_VALUES} values"),
+        )
+    };
     if integer {
         let [from, to, step] = [from, to, step].map(|n| as_integer(field, n));
         let (from, to, step) = (from?, to?, step?);
-        let count = (to - from) / step + 1;
-        return Ok(AxisValues::Integer(
-            (0..count).map(|i| from + i * step).collect(),
-        ));
+        let count = (i128::from(to) - i128::from(from)) / i128::from(step) + 1;
+        return match u64::try_from(count) {
+            Ok(count) if count <= MAX_AXIS_VALUES => Ok(Plan::IntegerRange { from, step, count }),
+            _ => Err(too_many()),
+        };
     }
-    float_range(field, as_float(from), as_float(to), as_float(step))
+    let (from, to, step) = (as_float(from), as_float(to), as_float(step));
+    let steps = (to - from) / step;
+    if !(steps < MAX_AXIS_VALUES as f64) {
+        return Err(too_many());
+    }
+    Ok(Plan::FloatRange {
+        from,
+        step,
+        count: (steps + 1e-9 * steps.max(1.0)).floor() as u64 + 1,
+        decimals: decimals(from).max(decimals(step)).min(MAX_DECIMALS),
+    })
 }
 
-/// from + i·step for i = 0.. while ≤ to (with a relative tolerance of 1e-9
-/// steps), each rounded to the decimals of `from` and `step`.
-fn float_range(field: &str, from: f64, to: f64, step: f64) -> Result<AxisValues> {
-    let steps = (to - from) / step;
-    if steps >= MAX_AXIS_VALUES {
-        return Err(Error::invalid(
-            field,
-            format!("the range has more than {MAX_AXIS_VALUES} values"),
-        ));
-    }
-    let count = (steps + 1e-9 * steps.max(1.0)).floor() as usize + 1;
-    let decimals = decimals(from).max(decimals(step)).min(MAX_DECIMALS);
-    let values = (0..count)
+/// from + i·step for i < count (the count allows a relative tolerance of
+/// 1e-9 steps at the end), each rounded to `decimals`; a step too small
+/// for that precision is an error.
+fn float_range(
+    field: &str,
+    from: f64,
+    step: f64,
+    count: u64,
+    decimals: usize,
+) -> Result<AxisValues> {
+    let values: Vec<f64> = (0..count)
         .map(|i| round_to(from + i as f64 * step, decimals))
         .collect();
+    if values.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "step {} is too small for values near {}: they round to the same number",
+                short(step),
+                short(from)
+            ),
+        ));
+    }
     Ok(AxisValues::Float(values))
 }
 
@@ -252,11 +336,25 @@ pub struct Grid {
 impl Grid {
     /// The grid of `axes`; fails when the product overflows 2⁶⁴.
     pub fn new(axes: Vec<Axis>) -> Result<Self> {
-        let size = axes
-            .iter()
-            .try_fold(1u64, |m, a| m.checked_mul(a.len() as u64))
-            .ok_or_else(|| Error::invalid("sweep.axes", "the grid has more than 2^64 designs"))?;
+        let size = grid_size(axes.iter().map(|a| a.len() as u64))?;
         Ok(Grid { axes, size })
+    }
+
+    /// Parses the axes of a `[sweep]` table; `integer[j]` says whether axis
+    /// j's field is an integer one. The grid's size is checked before any
+    /// range's values are built.
+    pub(super) fn parse(specs: &[AxisSpec], integer: &[bool]) -> Result<Self> {
+        let planned = specs
+            .iter()
+            .zip(integer)
+            .map(|(spec, &integer)| Planned::of(spec, integer))
+            .collect::<Result<Vec<_>>>()?;
+        grid_size(planned.iter().map(Planned::len))?;
+        let axes = planned
+            .into_iter()
+            .map(Planned::build)
+            .collect::<Result<Vec<_>>>()?;
+        Grid::new(axes)
     }
 
     /// Number of designs M.
@@ -291,6 +389,14 @@ impl Grid {
             })
             .collect()
     }
+}
+
+/// The product of the axis lengths, or an error past 2⁶⁴ − 1.
+fn grid_size(lengths: impl Iterator<Item = u64>) -> Result<u64> {
+    let mut lengths = lengths;
+    lengths
+        .try_fold(1u64, u64::checked_mul)
+        .ok_or_else(|| Error::invalid("sweep.axes", "the grid has more than 2^64 designs"))
 }
 
 /// Shard K of N (0 ≤ K < N) of a grid.
@@ -346,7 +452,7 @@ mod tests {
 
     fn axis(text: &str, integer: bool) -> Result<Axis> {
         let spec: AxisSpec = toml::from_str(text).unwrap();
-        Axis::parse(&spec, integer)
+        Planned::of(&spec, integer)?.build()
     }
 
     #[test]
@@ -389,6 +495,68 @@ mod tests {
             assert!(text.starts_with("sweep.axes.a.b: "), "{text}");
             assert!(text.contains(expected), "{text}");
         }
+    }
+
+    #[test]
+    fn integer_ranges_are_bounded_and_do_not_overflow() {
+        for body in [
+            "from = 1\nto = 1000000000000\nstep = 1",
+            "from = -9223372036854775808\nto = 9223372036854775807\nstep = 1",
+        ] {
+            let err = axis(&format!("path = \"s\"\n{body}\n"), true).unwrap_err();
+            assert_eq!(
+                err.to_string(),
+                "sweep.axes.s: the range has more than 10000000 values"
+            );
+        }
+        let wide =
+            "from = -9223372036854775808\nto = 9223372036854775807\nstep = 9223372036854775807";
+        let a = axis(&format!("path = \"s\"\n{wide}\n"), true).unwrap();
+        assert_eq!(
+            a.values,
+            AxisValues::Integer(vec![i64::MIN, -1, i64::MAX - 1])
+        );
+    }
+
+    #[test]
+    fn whole_floats_are_integers_on_an_integer_axis() {
+        let a = axis("path = \"s\"\nfrom = 5.0\nto = 7\nstep = 1.0\n", true).unwrap();
+        assert_eq!(a.values, AxisValues::Integer(vec![5, 6, 7]));
+        let err = axis("path = \"s\"\nvalues = [1e300]\n", true).unwrap_err();
+        assert!(
+            err.to_string().ends_with("non-integer value 1e300"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_float_step_below_the_precision_is_an_error() {
+        let err = axis(
+            "path = \"x\"\nfrom = 1.0\nto = 1.0000000000001\nstep = 1e-16\n",
+            false,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("too small"), "{err}");
+    }
+
+    #[test]
+    fn a_grid_too_large_is_rejected_before_its_ranges_are_built() {
+        // Three ranges of ten million values each (building them took 31 s)
+        // and one whose values would collapse: the size is checked first.
+        let specs: Vec<AxisSpec> = [
+            "path = \"a\"\nfrom = 1.0\nto = 1.0000000000001\nstep = 1e-16",
+            "path = \"b\"\nfrom = 0.0\nto = 999999.8\nstep = 0.1",
+            "path = \"c\"\nfrom = 0.0\nto = 999999.8\nstep = 0.1",
+            "path = \"d\"\nfrom = 0.0\nto = 999999.8\nstep = 0.1",
+        ]
+        .iter()
+        .map(|t| toml::from_str(t).unwrap())
+        .collect();
+        let err = Grid::parse(&specs, &[false; 4]).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "sweep.axes: the grid has more than 2^64 designs"
+        );
     }
 
     #[test]

@@ -244,9 +244,9 @@ fn inline_cell_files(table: &mut toml::Table) -> Result<()> {
     let Some(toml::Value::String(path)) = battery.get("cell") else {
         return Ok(());
     };
-    let cell = config::load_table(Path::new(path)).map_err(|e| {
-        Error::invalid("battery.cell", format!("cannot read cell file {path}: {e}"))
-    })?;
+    let text = config::read_text_for("battery.cell", "cell file", Path::new(path))?;
+    let cell = config::parse_table(&text)
+        .map_err(|e| Error::invalid("battery.cell", format!("cell file {path}: {e}")))?;
     battery.insert("cell".into(), toml::Value::Table(cell));
     Ok(())
 }
@@ -255,13 +255,13 @@ fn parse_grid(specs: &[grid::AxisSpec], table: &toml::Table) -> Result<Grid> {
     if specs.is_empty() {
         return Err(Error::invalid("sweep.axes", "name at least one axis"));
     }
-    let axes = specs
+    let integer = specs
         .iter()
-        .map(|a| Axis::parse(a, is_integer_axis(table, a)?))
+        .map(|a| is_integer_axis(table, a))
         .collect::<Result<Vec<_>>>()?;
-    let paths: Vec<&String> = axes.iter().map(|a| &a.path).collect();
+    let paths: Vec<&String> = specs.iter().map(|a| &a.path).collect();
     reject_repeats("sweep.axes", &paths)?;
-    Grid::new(axes)
+    Grid::parse(specs, &integer)
 }
 
 fn split_path(path: &str) -> Vec<String> {
@@ -317,12 +317,46 @@ fn set_field(table: &mut toml::Table, path: &[String], value: toml::Value) {
     node.insert(leaf.clone(), value);
 }
 
-/// Rejects a list that names the same thing twice.
-fn reject_repeats<T: std::fmt::Display + PartialEq>(field: &str, values: &[T]) -> Result<()> {
-    for (i, a) in values.iter().enumerate() {
-        if values[..i].contains(a) {
-            return Err(Error::invalid(field, format!("`{a}` is listed twice")));
-        }
+/// Rejects a list that names the same thing twice, naming the first value
+/// met again. Sorts a copy of the indices (n log n, not n²); the values are
+/// finite numbers or strings, so `partial_cmp` is a total order on them.
+fn reject_repeats<T: std::fmt::Display + PartialOrd>(field: &str, values: &[T]) -> Result<()> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    // Stable: equal values stay in list order, so w[1] is a repeat.
+    order.sort_by(|&a, &b| {
+        values[a]
+            .partial_cmp(&values[b])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let first_repeat = order
+        .windows(2)
+        .filter(|w| values[w[0]] == values[w[1]])
+        .map(|w| w[1])
+        .min();
+    match first_repeat {
+        Some(i) => Err(Error::invalid(
+            field,
+            format!("`{}` is listed twice", values[i]),
+        )),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repeats_are_found_in_n_log_n_and_the_first_is_named() {
+        let err = reject_repeats("f", &[3, 1, 2, 1, 3])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "f: `1` is listed twice");
+        let err = reject_repeats("f", &[0.5, -0.0, 0.0])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "f: `0` is listed twice");
+        let many: Vec<i64> = (0..200_000).map(|i| (i * 7919) % 200_003).collect();
+        assert!(reject_repeats("f", &many).is_ok());
+    }
 }

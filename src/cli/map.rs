@@ -54,8 +54,24 @@ fn rows(points: &[MapPoint]) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// Most points a map may have (about 60 MB of CSV).
+const MAX_POINTS: usize = 1_000_000;
+
+/// Refuses a grid of more than [`MAX_POINTS`] points (the map takes at
+/// least 2 speeds and 1 torque).
+fn check_size(speeds: usize, torques: usize) -> anyhow::Result<()> {
+    match speeds.max(2).checked_mul(torques.max(1)) {
+        Some(points) if points <= MAX_POINTS => Ok(()),
+        _ => bail!(
+            "--speeds {speeds} and --torques {torques}: more than {MAX_POINTS} map points; \
+             ask for fewer"
+        ),
+    }
+}
+
 /// Builds the map and prints it or writes it to `--out`.
 pub fn run(args: &MapArgs) -> anyhow::Result<String> {
+    check_size(args.speeds, args.torques)?;
     let vehicle = Vehicle::from_file(&args.vehicle)?;
     let points = match &vehicle.powertrain {
         Powertrain::Conventional(c) => efficiency_map(&c.engine, args.speeds, args.torques),

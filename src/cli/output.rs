@@ -1,5 +1,9 @@
 //! Output formats shared by the subcommands.
 
+use std::fs::File;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
 use comfy_table::{presets, CellAlignment, Table};
 
 /// How a subcommand prints its result.
@@ -61,15 +65,103 @@ pub fn exact(value: f64) -> String {
     value.to_string()
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a
-/// rename, so that no half-written file is ever left at `path`.
-pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    let mut temp = tempfile::NamedTempFile::new_in(dir)?;
-    std::io::Write::write_all(&mut temp, bytes)?;
-    temp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+/// Writes `bytes` to `path` as one [`OutputFile`].
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut file = OutputFile::create(path)?;
+    file.write_all(bytes)?;
+    file.commit()
+}
+
+/// An output file being written. A regular file (or a new one) is written
+/// to a temporary file in its folder and renamed over it by
+/// [`commit`](Self::commit), so that no half-written file is ever left at
+/// its path; a symlink is followed and its target replaced, not the link.
+/// Anything else (`/dev/stdout`, `/dev/null`, a named pipe) is written
+/// directly. New files get the usual mode 0666 less the umask.
+pub struct OutputFile {
+    path: PathBuf,
+    sink: Sink,
+}
+
+enum Sink {
+    Temporary(tempfile::NamedTempFile),
+    Direct(File),
+}
+
+impl OutputFile {
+    /// Opens the output `path` for writing.
+    pub fn create(path: &Path) -> io::Result<Self> {
+        match std::fs::metadata(path) {
+            Ok(meta) if !meta.is_file() => {
+                let file = std::fs::OpenOptions::new()
+                    .write(true)
+                    .truncate(true)
+                    .open(path)?;
+                return Ok(OutputFile {
+                    path: path.to_path_buf(),
+                    sink: Sink::Direct(file),
+                });
+            }
+            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
+            _ => {}
+        }
+        let path = symlink_target(path)?;
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let mut builder = tempfile::Builder::new();
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let temp = builder.tempfile_in(dir)?;
+        Ok(OutputFile {
+            path,
+            sink: Sink::Temporary(temp),
+        })
+    }
+
+    /// Puts the written file in place.
+    pub fn commit(self) -> io::Result<()> {
+        match self.sink {
+            Sink::Temporary(mut temp) => {
+                temp.flush()?;
+                temp.persist(&self.path).map_err(|e| e.error)?;
+                Ok(())
+            }
+            Sink::Direct(mut file) => file.flush(),
+        }
+    }
+}
+
+impl Write for OutputFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match &mut self.sink {
+            Sink::Temporary(temp) => temp.write(buf),
+            Sink::Direct(file) => file.write(buf),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match &mut self.sink {
+            Sink::Temporary(temp) => temp.flush(),
+            Sink::Direct(file) => file.flush(),
+        }
+    }
+}
+
+/// The file a chain of symlinks at `path` ends at (`path` itself when it
+/// is no symlink); the target may not exist yet.
+fn symlink_target(path: &Path) -> io::Result<PathBuf> {
+    const MAX_LINKS: usize = 40;
+    let mut path = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        match std::fs::symlink_metadata(&path) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                let target = std::fs::read_link(&path)?;
+                path = path.parent().unwrap_or(Path::new("")).join(target);
+            }
+            _ => return Ok(path),
+        }
+    }
+    Err(io::Error::other("too many levels of symbolic links"))
 }

@@ -68,7 +68,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
             &["quantity", "value"],
             &flat_rows(&serde_json::to_value(&report)?),
         ),
-        Format::Table => Ok(table(&report)),
+        Format::Table => table(&report),
     }
 }
 
@@ -114,9 +114,9 @@ fn opt(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "not reached".into(), |v| fixed(v, decimals))
 }
 
-fn table(report: &VehicleReport) -> String {
+fn table(report: &VehicleReport) -> anyhow::Result<String> {
     let mut text = format!("{} — scheme {}\n\n", report.vehicle, report.scheme);
-    let mass = serde_json::to_value(report.mass_kg).unwrap_or_default();
+    let mass = serde_json::to_value(report.mass_kg)?;
     let mass_rows: Vec<Vec<String>> = mass
         .as_object()
         .into_iter()
@@ -147,7 +147,7 @@ fn table(report: &VehicleReport) -> String {
     text.push('\n');
     text.push_str(&text_table(&["performance", ""], &perf_rows));
     text.push('\n');
-    text.push_str(&cycle_table(report));
+    text.push_str(&cycle_table(report)?);
     if let Some(requirements) = &report.requirements {
         let rows: Vec<Vec<String>> = requirements
             .iter()
@@ -167,13 +167,13 @@ fn table(report: &VehicleReport) -> String {
             &rows,
         ));
     }
-    text
+    Ok(text)
 }
 
 /// Per-cycle rows (plus weighted), from the JSON form so every powertrain's
 /// fields show without a table per kind.
-fn cycle_table(report: &VehicleReport) -> String {
-    let json = serde_json::to_value(report).unwrap_or_default();
+fn cycle_table(report: &VehicleReport) -> anyhow::Result<String> {
+    let json = serde_json::to_value(report)?;
     let mut columns: Vec<(&str, &serde_json::Value)> = report
         .cycles
         .iter()
@@ -204,7 +204,7 @@ fn cycle_table(report: &VehicleReport) -> String {
         .collect();
     let mut header = vec!["cycle"];
     header.extend(columns.iter().map(|(n, _)| *n));
-    text_table(&header, &rows)
+    Ok(text_table(&header, &rows))
 }
 
 /// Six significant digits, without exponent for everyday magnitudes.

@@ -17,7 +17,7 @@ use std::sync::Arc;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::{csv_text, json_text, write_atomically};
+use super::output::{csv_text, json_text, write_atomically, OutputFile};
 use pevsize::sweep::output::{self, Columns, DesignRow, ShardFront};
 use pevsize::sweep::{FrontKind, Observer, Outcome, Shard, Summary, Sweep};
 
@@ -50,6 +50,9 @@ pub struct MergeArgs {
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     out: PathBuf,
 }
+
+/// Most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
 
 const FRONT: &str = "front.csv";
 const SUMMARY: &str = "summary.json";
@@ -99,8 +102,12 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
         .clone()
         .unwrap_or_else(|| default_out(&args.vehicle, shard));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let threads = args.threads.unwrap_or(0);
+    if threads > MAX_THREADS {
+        bail!("--threads {threads}: at most {MAX_THREADS} worker threads");
+    }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
+        .num_threads(threads)
         .build()
         .context("cannot start the worker threads")?;
     let range = shard.range(sweep.grid.size());
@@ -140,23 +147,23 @@ fn run_with_all(
     header: &[String],
     out: &Path,
 ) -> anyhow::Result<Outcome> {
-    let temp = tempfile::NamedTempFile::new_in(out)
-        .with_context(|| format!("cannot write in {}", out.display()))?;
-    let mut writer = csv::Writer::from_writer(BufWriter::new(temp.as_file()));
+    let all = out.join(ALL);
+    let mut file =
+        OutputFile::create(&all).with_context(|| format!("cannot write {}", all.display()))?;
+    let mut writer = csv::Writer::from_writer(BufWriter::new(&mut file));
     writer.write_record(header)?;
     let mut sink = |row: &DesignRow| {
         writer
             .write_record(&row.record)
             .map_err(|e| pevsize::Error::Io {
-                path: out.join(ALL),
+                path: all.clone(),
                 source: e.into(),
             })
     };
     let outcome = sweep.run(shard, progress, Some(&mut sink))?;
     writer.into_inner().map_err(|e| e.into_error())?.flush()?;
-    temp.persist(out.join(ALL))
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", out.join(ALL).display()))?;
+    file.commit()
+        .with_context(|| format!("cannot write {}", all.display()))?;
     Ok(outcome)
 }
 

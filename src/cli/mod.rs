@@ -1,6 +1,6 @@
-//! Argument parsing and dispatch. Errors print as one line
-//! `pevsize: <cause chain>` on stderr with exit code 2; a closed pipe on
-//! stdout exits 0.
+//! Argument parsing and dispatch. Errors, usage errors included, print as
+//! one line `pevsize: <cause chain>` on stderr with exit code 2 (user text
+//! in them escaped and cut to length); a closed pipe on stdout exits 0.
 
 mod cycles;
 mod map;
@@ -44,7 +44,10 @@ enum Command {
 
 /// Runs the CLI and maps the outcome to an exit code.
 pub fn main() -> ExitCode {
-    let args = Args::parse();
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => return parse_error(&e),
+    };
     let result = match args.command {
         Command::Cycles(a) => cycles::run(&a),
         Command::Wheels(a) => wheels::run(&a),
@@ -57,11 +60,82 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
-        Err(e) => {
-            let _ = writeln!(io::stderr(), "pevsize: {e:#}");
-            ExitCode::from(2)
+        Err(e) => fail(&format!("{e:#}")),
+    }
+}
+
+/// Prints `pevsize: <message>` as one line on stderr; exit code 2.
+fn fail(message: &str) -> ExitCode {
+    let _ = writeln!(io::stderr(), "pevsize: {}", one_line(message));
+    ExitCode::from(2)
+}
+
+/// Help and version print as clap renders them; a usage error prints as
+/// one line: clap's message (its first paragraph) and where to find help.
+fn parse_error(error: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        error.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = error.print();
+        return ExitCode::from(u8::try_from(error.exit_code()).unwrap_or(2));
+    }
+    let rendered = error.render().to_string();
+    let message: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let message = message.join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    fail(&format!("{message} (see `{} --help`)", help_command()))
+}
+
+/// `pevsize <subcommand>` when the arguments name one, else `pevsize`.
+fn help_command() -> String {
+    let command = <Args as clap::CommandFactory>::command();
+    let names: Vec<&str> = command.get_subcommands().map(|c| c.get_name()).collect();
+    std::env::args()
+        .skip(1)
+        .find(|a| names.contains(&a.as_str()))
+        .map_or_else(|| "pevsize".into(), |name| format!("pevsize {name}"))
+}
+
+/// Longest run of characters without a space an error message shows.
+const MAX_WORD_CHARS: usize = 200;
+/// Longest error message shown, characters.
+const MAX_MESSAGE_CHARS: usize = 1000;
+
+/// `message` made safe for one terminal line: control characters (newlines,
+/// escape sequences) and bidirectional overrides escaped as `\n`,
+/// `\u{1b}`; a run of more than [`MAX_WORD_CHARS`] characters without a
+/// space, and the whole message past [`MAX_MESSAGE_CHARS`], cut with `…`.
+fn one_line(message: &str) -> String {
+    let mut line = String::new();
+    let (mut chars, mut word) = (0, 0);
+    for c in message.chars() {
+        word = if c == ' ' { 0 } else { word + 1 };
+        if word > MAX_WORD_CHARS {
+            if word == MAX_WORD_CHARS + 1 {
+                line.push('…');
+            }
+            continue;
+        }
+        chars += 1;
+        if chars > MAX_MESSAGE_CHARS {
+            line.push('…');
+            break;
+        }
+        if c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}') {
+            line.extend(c.escape_default());
+        } else {
+            line.push(c);
         }
     }
+    line
 }
 
 fn write_stdout(text: &str) -> anyhow::Result<()> {
@@ -76,4 +150,25 @@ fn is_broken_pipe(error: &anyhow::Error) -> bool {
         .chain()
         .filter_map(|e| e.downcast_ref::<io::Error>())
         .any(|e| e.kind() == io::ErrorKind::BrokenPipe)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_one_safe_line() {
+        assert_eq!(
+            one_line("a.toml: key: bad\nline"),
+            "a.toml: key: bad\\nline"
+        );
+        assert_eq!(one_line("x \u{1b}[31mred"), "x \\u{1b}[31mred");
+        assert_eq!(one_line("rtl \u{202e}txt"), "rtl \\u{202e}txt");
+        assert_eq!(one_line("unit: 5 °C — ok"), "unit: 5 °C — ok");
+        let long = format!("k: `{}` is bad", "a".repeat(5000));
+        let shown = one_line(&long);
+        assert_eq!(shown, format!("k: `{}… is bad", "a".repeat(199)));
+        let many = "word ".repeat(1000);
+        assert_eq!(one_line(&many).chars().count(), MAX_MESSAGE_CHARS + 1);
+    }
 }

@@ -7,6 +7,7 @@
 //! merged key by key over the base file's, recursively; chains work and
 //! cycles are an error.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
@@ -109,9 +110,10 @@ fn file_kind(kind: std::fs::FileType) -> &'static str {
 /// The chain is followed in a loop (no recursion), at most
 /// [`MAX_EXTENDS_DEPTH`] files deep; a file met twice is a cycle.
 pub fn load_table(path: &Path) -> Result<toml::Table> {
-    let mut chain = vec![read_table(path, &read_text(path)?)?];
-    let mut seen = std::collections::HashSet::new();
+    let mut chain = Vec::new(); // the file first, then its bases
+    let mut seen = HashSet::new();
     let mut current = path.to_path_buf();
+    let mut table = read_table(path, &read_text(path)?)?;
     loop {
         let shown = current.display().to_string();
         let canonical = current.canonicalize().map_err(|source| Error::Io {
@@ -123,12 +125,9 @@ pub fn load_table(path: &Path) -> Result<toml::Table> {
                 Error::invalid(EXTENDS_KEY, "files extend each other in a cycle").in_file(shown),
             );
         }
-        let Some(base) = base_path(
-            &current,
-            chain.last_mut().expect("the chain starts with a file"),
-        )
-        .map_err(|e| e.in_file(shown.clone()))?
-        else {
+        let base = base_path(&current, &mut table).map_err(|e| e.in_file(shown.clone()))?;
+        chain.push(table);
+        let Some(base) = base else {
             break;
         };
         if chain.len() == MAX_EXTENDS_DEPTH {
@@ -139,11 +138,11 @@ pub fn load_table(path: &Path) -> Result<toml::Table> {
             .in_file(shown));
         }
         let text = read_text_for(EXTENDS_KEY, "base file", &base).map_err(|e| e.in_file(shown))?;
-        chain.push(read_table(&base, &text)?);
+        table = read_table(&base, &text)?;
         current = base;
     }
-    let mut merged = chain.pop().expect("the chain starts with a file");
-    while let Some(overlay) = chain.pop() {
+    let mut merged = toml::Table::new();
+    for overlay in chain.into_iter().rev() {
         merge_into(&mut merged, overlay);
     }
     Ok(merged)
@@ -207,7 +206,7 @@ fn toml_error(text: &str, error: &toml::de::Error) -> Error {
     Error::Toml {
         line,
         column,
-        message: error.message().trim().to_string(),
+        message: crate::error::escaped(error.message().trim().to_string()),
     }
 }
 

@@ -11,7 +11,7 @@ use std::path::Path;
 use std::str::FromStr;
 use std::sync::OnceLock;
 
-use crate::error::{short, Error, Result};
+use crate::error::{escaped, short, Error, Result};
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
 
 /// Highest plausible cycle speed, m/s (540 km/h): anything faster is a unit slip.
@@ -313,9 +313,9 @@ impl Columns {
                 other => {
                     return Err(Error::Line {
                         line: 1,
-                        message: format!(
+                        message: escaped(format!(
                             "unknown column `{other}` (expected time_s, speed_mps|speed_kph|speed_mph, optional grade)"
-                        ),
+                        )),
                     })
                 }
             };

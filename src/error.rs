@@ -74,21 +74,42 @@ pub enum Error {
 }
 
 impl Error {
-    /// An [`Error::Invalid`] for `field`.
+    /// An [`Error::Invalid`] for `field`; control characters in either
+    /// (echoed from the input) are [`escaped`].
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {
-            field: field.into(),
-            message: message.into(),
+            field: escaped(field.into()),
+            message: escaped(message.into()),
         }
     }
 
-    /// Wraps this error as occurring in `file`.
+    /// Wraps this error as occurring in `file` (its name [`escaped`]).
     pub fn in_file(self, file: impl Into<String>) -> Self {
         Error::InFile {
-            file: file.into(),
+            file: escaped(file.into()),
             source: Box::new(self),
         }
     }
+}
+
+/// `text` with its control characters (newlines, terminal escape
+/// sequences) and bidirectional-text overrides escaped as `\n`, `\u{1b}`,
+/// so that input echoed in a message keeps it on one line and inert.
+pub fn escaped(text: String) -> String {
+    let unsafe_char =
+        |c: char| c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    if !text.chars().any(unsafe_char) {
+        return text;
+    }
+    let mut safe = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if unsafe_char(c) {
+            safe.extend(c.escape_default());
+        } else {
+            safe.push(c);
+        }
+    }
+    safe
 }
 
 /// `x` in a short form for messages: plain decimals for everyday
@@ -159,6 +180,17 @@ pub fn require_at_least(field: &str, value: f64, low: f64) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn echoed_text_is_escaped() {
+        assert_eq!(
+            escaped("a\nb\u{1b}[31m\u{202e}".into()),
+            "a\\nb\\u{1b}[31m\\u{202e}"
+        );
+        assert_eq!(escaped("5 °C — ok".into()), "5 °C — ok");
+        let err = Error::invalid("sweep.axes.\ngine", "got `\r`").to_string();
+        assert_eq!(err, "sweep.axes.\\ngine: got `\\r`");
+    }
 
     #[test]
     fn numbers_in_messages_are_short() {

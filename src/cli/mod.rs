@@ -109,14 +109,14 @@ const MAX_WORD_CHARS: usize = 200;
 /// Longest error message shown, characters.
 const MAX_MESSAGE_CHARS: usize = 1000;
 
-/// `message` made safe for one terminal line: control characters (newlines,
-/// escape sequences) and bidirectional overrides escaped as `\n`,
-/// `\u{1b}`; a run of more than [`MAX_WORD_CHARS`] characters without a
-/// space, and the whole message past [`MAX_MESSAGE_CHARS`], cut with `…`.
+/// `message` made safe for one terminal line: control characters
+/// [`escaped`](pevsize::error::escaped), a run of more than
+/// [`MAX_WORD_CHARS`] characters without a space and the whole message past
+/// [`MAX_MESSAGE_CHARS`] cut with `…`.
 fn one_line(message: &str) -> String {
     let mut line = String::new();
     let (mut chars, mut word) = (0, 0);
-    for c in message.chars() {
+    for c in pevsize::error::escaped(message.to_string()).chars() {
         word = if c == ' ' { 0 } else { word + 1 };
         if word > MAX_WORD_CHARS {
             if word == MAX_WORD_CHARS + 1 {
@@ -129,11 +129,7 @@ fn one_line(message: &str) -> String {
             line.push('…');
             break;
         }
-        if c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}') {
-            line.extend(c.escape_default());
-        } else {
-            line.push(c);
-        }
+        line.push(c);
     }
     line
 }

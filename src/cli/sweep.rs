@@ -95,6 +95,10 @@ impl Progress {
 
 /// Runs the sweep (or one shard of it) and writes its outputs.
 pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
+    let threads = args.threads.unwrap_or(0);
+    if threads > MAX_THREADS {
+        bail!("--threads {threads}: at most {MAX_THREADS} worker threads");
+    }
     let sweep = Sweep::from_file(&args.vehicle)?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let out = args
@@ -102,10 +106,6 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
         .clone()
         .unwrap_or_else(|| default_out(&args.vehicle, shard));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let threads = args.threads.unwrap_or(0);
-    if threads > MAX_THREADS {
-        bail!("--threads {threads}: at most {MAX_THREADS} worker threads");
-    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

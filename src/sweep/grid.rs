@@ -160,9 +160,12 @@ impl Planned {
     fn build(self) -> Result<Axis> {
         let values = match self.values {
             Plan::List(values) => values,
-            Plan::IntegerRange { from, step, count } => {
-                AxisValues::Integer((0..count as i64).map(|i| from + i * step).collect())
-            }
+            // In i128: i·step may pass i64::MAX; the sum is at most `to`.
+            Plan::IntegerRange { from, step, count } => AxisValues::Integer(
+                (0..i128::from(count))
+                    .map(|i| (i128::from(from) + i * i128::from(step)) as i64)
+                    .collect(),
+            ),
             Plan::FloatRange {
                 from,
                 step,

@@ -1,6 +1,7 @@
 //! Integration tests: golden values from MODEL.md, invariants, and the CLI
 //! run on the shipped files.
 
+mod bad_inputs;
 mod cli;
 mod common;
 mod conventional;
@@ -8,5 +9,7 @@ mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod mutated_inputs;
+mod outputs;
 mod sweep;
 mod wheels_golden;

@@ -4,8 +4,9 @@
 //! component tables). Unknown keys are rejected; every value is validated
 //! with a message naming the file and the dotted key. A file may say
 //! `extends = "base.toml"` (relative to the file, or absolute): its tables are
-//! merged key by key over the base file's, recursively; chains work and
-//! cycles are an error.
+//! merged key by key over the base file's, recursively; chains work (up to
+//! [`MAX_EXTENDS_DEPTH`] files) and cycles are an error. Every input file is
+//! read by [`read_text`]: a regular file of at most [`MAX_FILE_BYTES`].
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};

@@ -3,8 +3,8 @@
 //! user cycle files and resampling to a finer step.
 //!
 //! File format: CSV with a header row; columns `time_s` and one of
-//! `speed_mps`, `speed_kph`, `speed_mph`, and optionally `grade` (rise/run).
-//! Lines starting with `#` are comments.
+//! `speed_mps`, `speed_kph`, `speed_mph`, and optionally `grade` (rise/run),
+//! each once. Lines starting with `#` are comments.
 
 use std::fmt;
 use std::path::Path;

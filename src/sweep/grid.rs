@@ -7,7 +7,9 @@
 //! to the decimals written in `from` and `step`, so `from = 1.0, to = 2.4,
 //! step = 0.1` has 15 values ending at exactly 2.4. A field whose value in
 //! the vehicle file is a TOML integer (`battery.series`) is an integer axis
-//! and takes integer values only.
+//! and takes integer values only (`5.0` counts as 5). A range has at most
+//! ten million values, and a grid at most 2⁶⁴ − 1 designs, checked before
+//! any value is built.
 //!
 //! The grid is the Cartesian product of the axes in the order they are
 //! listed, enumerated with the **last axis fastest**: design d has index
@@ -279,7 +281,7 @@ fn range_plan(field: &str, bounds: [&toml::Value; 3], integer: bool) -> Result<P
     }
     let (from, to, step) = (as_float(from), as_float(to), as_float(step));
     let steps = (to - from) / step;
-    if !(steps < MAX_AXIS_VALUES as f64) {
+    if steps >= MAX_AXIS_VALUES as f64 {
         return Err(too_many());
     }
     Ok(Plan::FloatRange {

@@ -346,6 +346,46 @@ fn reject_repeats<T: std::fmt::Display + PartialOrd>(field: &str, values: &[T]) 
 mod tests {
     use super::*;
 
+    thread_local! {
+        static COMPARISONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+
+    /// A number that counts how often it is compared.
+    #[derive(Debug)]
+    struct Counted(i64);
+
+    impl PartialEq for Counted {
+        fn eq(&self, other: &Self) -> bool {
+            COMPARISONS.with(|c| c.set(c.get() + 1));
+            self.0 == other.0
+        }
+    }
+
+    impl PartialOrd for Counted {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            COMPARISONS.with(|c| c.set(c.get() + 1));
+            self.0.partial_cmp(&other.0)
+        }
+    }
+
+    impl std::fmt::Display for Counted {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            self.0.fmt(f)
+        }
+    }
+
+    #[test]
+    fn the_repeat_check_is_not_quadratic() {
+        let n = 4096;
+        let values: Vec<Counted> = (0..n).rev().map(Counted).collect();
+        COMPARISONS.with(|c| c.set(0));
+        assert!(reject_repeats("f", &values).is_ok());
+        let comparisons = COMPARISONS.with(|c| c.get());
+        // n log2 n is 49 152; checking each value against those before it,
+        // n²/2, is 8 386 560.
+        assert!(comparisons < 8 * 49_152, "{comparisons} comparisons");
+    }
+
     #[test]
     fn repeats_are_found_in_n_log_n_and_the_first_is_named() {
         let err = reject_repeats("f", &[3, 1, 2, 1, 3])

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::root;
+use crate::common::{assert_ok, pevsize, pevsize_after, root};
 
 /// One bad input.
 struct Case {
@@ -146,9 +146,10 @@ const CASES: &[Case] = &[
     case("unknown cycle name", hrv!(""), &["simulate", "car.toml", "--cycle", "udds600"], "unknown cycle `udds600`"),
     // Sweep tables.
     case("no [sweep] table", &[("car.toml", "extends = \"@V/bev.toml\"\n")], &["sweep", "car.toml", "-o", "out"], "car.toml: sweep: the vehicle file has no [sweep] table"),
-    case("grid over 2^64 designs", sweep!("{ path = \"engine.displacement_l\", from = 0.0, to = 999999.8, step = 0.1 }, { path = \"transmission.final_drive\", from = 0.0, to = 999999.8, step = 0.1 }, { path = \"glider.mass_kg\", from = 0.0, to = 999999.8, step = 0.1 }"), SWEEP, "car.toml: sweep.axes: the grid has more than 2^64 designs"),
+    made("grid over 2^64 designs", huge_grid, SWEEP, "car.toml: sweep.axes: the grid has more than 2^64 designs"),
     case("integer range of 1e12 values", phev!("[sweep]\naxes = [{ path = \"battery.series\", from = 1, to = 1000000000000, step = 1 }]\n"), SWEEP, "car.toml: sweep.axes.battery.series: the range has more than 10000000 values"),
     case("integer range i64::MIN..i64::MAX", phev!("[sweep]\naxes = [{ path = \"battery.series\", from = -9223372036854775808, to = 9223372036854775807, step = 1 }]\n"), SWEEP, "car.toml: sweep.axes.battery.series: the range has more than 10000000 values"),
+    case("whole float repeating an integer", phev!("[sweep]\naxes = [{ path = \"battery.series\", values = [84, 84.0] }]\n"), SWEEP, "car.toml: sweep.axes.battery.series: `84` is listed twice"),
     case("fraction on an integer axis", phev!("[sweep]\naxes = [{ path = \"battery.series\", values = [84, 100.5] }]\n"), SWEEP, "car.toml: sweep.axes.battery.series: is an integer field, got the non-integer value 100.5"),
     made("200 000 values with one repeat", long_values, SWEEP, "car.toml: sweep.axes.glider.mass_kg: `1000` is listed twice"),
     case("zero step", sweep!("{ path = \"glider.mass_kg\", from = 1.0, to = 2.0, step = 0.0 }"), SWEEP, "car.toml: sweep.axes.glider.mass_kg: step must be positive, got 0"),
@@ -233,13 +234,7 @@ const TIME_LIMIT: Duration = Duration::from_secs(20);
 /// Runs the CLI in `dir` under the memory and time limits; its exit code
 /// (None when killed) and stderr.
 fn run_bounded(dir: &Path, args: &[&str]) -> Result<(Option<i32>, Vec<u8>), String> {
-    let mut child = Command::new("sh")
-        .arg("-c")
-        .arg(format!("ulimit -v {MEMORY_LIMIT_KIB}; exec \"$0\" \"$@\""))
-        .arg(env!("CARGO_BIN_EXE_pevsize"))
-        .args(args)
-        .current_dir(dir)
-        .env("RUST_BACKTRACE", "1")
+    let mut child = pevsize_after(&format!("ulimit -v {MEMORY_LIMIT_KIB}"), dir, args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -349,18 +344,23 @@ fn long_values(dir: &Path) {
     );
 }
 
+/// 40 range axes of ten million values each (on 40 fields; they need not
+/// be real fields, the size is checked first). Building their values
+/// before checking the size took seconds per axis and gigabytes.
+fn huge_grid(dir: &Path) {
+    let axes: Vec<String> = (0..40)
+        .map(|i| format!("{{ path = \"glider.x{i}\", from = 0.0, to = 999999.8, step = 0.1 }}"))
+        .collect();
+    let sweep = format!(
+        "[sweep]\nobjectives = [\"energy_wh_per_km\"]\naxes = [{}]\n",
+        axes.join(", ")
+    );
+    write(dir, "car.toml", &format!("{HRV}{sweep}"));
+}
+
 /// A real two-design shard output in `dir/name`.
 fn shard(dir: &Path, name: &str) {
     let axes = "[sweep]\naxes = [{ path = \"transmission.final_drive\", values = [4.2, 4.7] }]\n";
     write(dir, "small.toml", &format!("{HRV}{axes}"));
-    let out = Command::new(env!("CARGO_BIN_EXE_pevsize"))
-        .args(["sweep", "small.toml", "-o", name])
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&pevsize(dir, &["sweep", "small.toml", "-o", name]));
 }

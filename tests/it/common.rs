@@ -53,6 +53,30 @@ pub fn pevsize(dir: &Path, args: &[&str]) -> Output {
         .expect("pevsize runs")
 }
 
+/// A command running the built `pevsize` with `args` in `dir` after the
+/// shell commands `setup` (`umask 027`, `ulimit -v …`).
+pub fn pevsize_after(setup: &str, dir: &Path, args: &[&str]) -> Command {
+    let mut command = Command::new("sh");
+    command
+        .arg("-c")
+        .arg(format!("{setup}; exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_pevsize"))
+        .args(args)
+        .current_dir(dir)
+        .env("RUST_BACKTRACE", "1");
+    command
+}
+
+/// Asserts that a run succeeded, showing its stderr when not.
+#[track_caller]
+pub fn assert_ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// Runs `pevsize` and parses its stdout as JSON, asserting success.
 pub fn pevsize_json(args: &[&str]) -> serde_json::Value {
     let out = pevsize(&std::env::temp_dir(), args);

@@ -246,13 +246,8 @@ proptest! {
         which in any::<usize>(),
         change in mutation(),
     ) {
-        let files = shipped("vehicles/cells", "toml");
-        let original = &files[which % files.len()];
-        let text = change.apply(&std::fs::read(original).unwrap());
-        let text = String::from_utf8_lossy(&text).into_owned();
-        check_reader(&format!("{} {change:?}", original.display()), move || {
-            CellSpec::from_toml(&text)?.build().map(drop)
-        });
+        let (what, text) = mutated_text("vehicles/cells", "toml", which, &change);
+        check_reader(&what, move || CellSpec::from_toml(&text)?.build().map(drop));
     }
 
     #[test]
@@ -260,15 +255,27 @@ proptest! {
         which in any::<usize>(),
         change in mutation(),
     ) {
-        let files = shipped("cycles", "csv");
-        let original = &files[which % files.len()];
-        let text = change.apply(&std::fs::read(original).unwrap());
-        let text = String::from_utf8_lossy(&text).into_owned();
-        check_reader(&format!("{} {change:?}", original.display()), move || {
+        let (what, text) = mutated_text("cycles", "csv", which, &change);
+        check_reader(&what, move || {
             let cycle = DriveCycle::from_csv_str("mutated", &text)?;
             cycle.resampled(0.5).map(drop)
         });
     }
+}
+
+/// The text of shipped file number `which` (modulo the count) of `folder`
+/// after `change` (lossy UTF-8), and a label for messages.
+fn mutated_text(
+    folder: &str,
+    extension: &str,
+    which: usize,
+    change: &Mutation,
+) -> (String, String) {
+    let files = shipped(folder, extension);
+    let original = &files[which % files.len()];
+    let text = change.apply(&std::fs::read(original).unwrap());
+    let label = format!("{} {change:?}", original.display());
+    (label, String::from_utf8_lossy(&text).into_owned())
 }
 
 #[test]

@@ -9,22 +9,14 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::{pevsize, vehicle};
+use crate::common::{assert_ok, pevsize, pevsize_after, vehicle};
 
 /// Runs `pevsize` in `dir` under `umask`, asserting success.
 fn pevsize_with_umask(dir: &Path, umask: &str, args: &[&str]) {
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(format!("umask {umask}; exec \"$0\" \"$@\""))
-        .arg(env!("CARGO_BIN_EXE_pevsize"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    assert_ok(
+        &pevsize_after(&format!("umask {umask}"), dir, args)
+            .output()
+            .unwrap(),
     );
 }
 
@@ -39,9 +31,9 @@ fn an_output_symlink_keeps_pointing_at_its_replaced_target() {
     std::os::unix::fs::symlink("real.csv", dir.path().join("map.csv")).unwrap();
     std::os::unix::fs::symlink("trace_real.csv", dir.path().join("trace.csv")).unwrap();
     let out = pevsize(dir.path(), &["map", &hrv(), "--out", "map.csv"]);
-    assert!(out.status.success());
+    assert_ok(&out);
     let out = pevsize(dir.path(), &["simulate", &hrv(), "--trace", "trace.csv"]);
-    assert!(out.status.success());
+    assert_ok(&out);
     for (link, target, header) in [
         ("map.csv", "real.csv", "speed_rpm,"),
         ("trace.csv", "trace_real.csv", "time_s,"),
@@ -77,7 +69,7 @@ fn an_output_named_pipe_is_written_through() {
         let _ = reader.kill();
     }
     reader.wait().unwrap();
-    assert!(out.status.success());
+    assert_ok(&out);
     let kind = std::fs::symlink_metadata(&pipe).unwrap().file_type();
     assert!(kind.is_fifo(), "the named pipe was replaced by a file");
     let text = std::fs::read_to_string(&got).unwrap();

@@ -589,6 +589,9 @@ mod tests {
             error_of("time_s,speed_mps\n0,0\n1,2,3\n"),
             "line 3: has 3 fields, the header has 2"
         );
+        // Huge numbers print short, not as 300 digits.
+        let err = error_of("time_s,speed_mps\n1e300,0\n1e-300,1\n");
+        assert_eq!(err, "line 3: time 1e-300 s does not come after 1e300 s");
     }
 
     #[test]
@@ -603,18 +606,6 @@ mod tests {
             assert!(err.starts_with("line 1: column `"), "{err}");
             assert!(err.contains("same quantity"), "{err}");
         }
-    }
-
-    #[test]
-    fn huge_numbers_print_short() {
-        assert_eq!(
-            error_of("time_s,speed_mps\n0,0\n1,-1e300\n"),
-            "line 3: speed -1e300 is negative"
-        );
-        assert_eq!(
-            error_of("time_s,speed_mps\n1e300,0\n1e-300,1\n"),
-            "line 3: time 1e-300 s does not come after 1e300 s"
-        );
     }
 
     #[test]

@@ -22,7 +22,7 @@ use std::sync::Arc;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::{csv_text, json_text, remove_stray_temp_files, temp_file_in, write_atomically};
+use super::output::{csv_text, json_text, remove_stray_temp_files, write_atomically, OutputFile};
 use pevsize::sweep::output::{self, DesignRow, Layout, ShardFront};
 use pevsize::sweep::shards::Coverage;
 use pevsize::sweep::{FrontKind, Observer, Outcome, Shard, Summary, Sweep};
@@ -58,6 +58,9 @@ pub struct MergeArgs {
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     out: PathBuf,
 }
+
+/// Most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
 
 const FRONT: &str = "front.csv";
 const SUMMARY: &str = "summary.json";
@@ -135,6 +138,10 @@ impl Progress {
 
 /// Runs the sweep (or one shard of it) and writes its outputs.
 pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
+    let threads = args.threads.unwrap_or(0);
+    if threads > MAX_THREADS {
+        bail!("--threads {threads}: at most {MAX_THREADS} worker threads");
+    }
     let sweep = Sweep::from_file(&args.vehicle)?;
     let shard = args.shard.map(ShardArg::resolve).transpose()?;
     let mut out = args
@@ -147,7 +154,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     let shard = shard.unwrap_or(Shard::WHOLE);
     prepare_out(&out)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
+        .num_threads(threads)
         .build()
         .context("cannot start the worker threads")?;
     let range = shard.range(sweep.grid.size());
@@ -195,22 +202,23 @@ fn run_with_all(
     header: &[String],
     out: &Path,
 ) -> anyhow::Result<Outcome> {
-    let temp = temp_file_in(out).with_context(|| format!("cannot write in {}", out.display()))?;
-    let mut writer = csv::Writer::from_writer(BufWriter::new(temp.as_file()));
+    let all = out.join(ALL);
+    let mut file =
+        OutputFile::create(&all).with_context(|| format!("cannot write {}", all.display()))?;
+    let mut writer = csv::Writer::from_writer(BufWriter::new(&mut file));
     writer.write_record(header)?;
     let mut sink = |row: &DesignRow| {
         writer
             .write_record(row.record())
             .map_err(|e| pevsize::Error::Io {
-                path: out.join(ALL),
+                path: all.clone(),
                 source: e.into(),
             })
     };
     let outcome = sweep.run(shard, progress, Some(&mut sink))?;
     writer.into_inner().map_err(|e| e.into_error())?.flush()?;
-    temp.persist(out.join(ALL))
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", out.join(ALL).display()))?;
+    file.commit()
+        .with_context(|| format!("cannot write {}", all.display()))?;
     Ok(outcome)
 }
 

@@ -395,15 +395,89 @@ fn check_constraints(names: &[String], requirements: &[String]) -> Result<()> {
     reject_repeats("sweep.constraints", names)
 }
 
-/// Rejects a list that names the same thing twice.
-pub(super) fn reject_repeats<T: std::fmt::Display + PartialEq>(
+/// Rejects a list that names the same thing twice, naming the first value
+/// met again. Sorts a copy of the indices (n log n, not n²); the values are
+/// finite numbers or strings, so `partial_cmp` is a total order on them.
+pub(super) fn reject_repeats<T: std::fmt::Display + PartialOrd>(
     field: &str,
     values: &[T],
 ) -> Result<()> {
-    for (i, a) in values.iter().enumerate() {
-        if values[..i].contains(a) {
-            return Err(Error::invalid(field, format!("`{a}` is listed twice")));
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    // Stable: equal values stay in list order, so w[1] is a repeat.
+    order.sort_by(|&a, &b| {
+        values[a]
+            .partial_cmp(&values[b])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let first_repeat = order
+        .windows(2)
+        .filter(|w| values[w[0]] == values[w[1]])
+        .map(|w| w[1])
+        .min();
+    match first_repeat {
+        Some(i) => Err(Error::invalid(
+            field,
+            format!("`{}` is listed twice", values[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    thread_local! {
+        static COMPARISONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+
+    /// A number that counts how often it is compared.
+    #[derive(Debug)]
+    struct Counted(i64);
+
+    impl PartialEq for Counted {
+        fn eq(&self, other: &Self) -> bool {
+            COMPARISONS.with(|c| c.set(c.get() + 1));
+            self.0 == other.0
         }
     }
-    Ok(())
+
+    impl PartialOrd for Counted {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            COMPARISONS.with(|c| c.set(c.get() + 1));
+            self.0.partial_cmp(&other.0)
+        }
+    }
+
+    impl std::fmt::Display for Counted {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            self.0.fmt(f)
+        }
+    }
+
+    #[test]
+    fn the_repeat_check_is_not_quadratic() {
+        let n = 4096;
+        let values: Vec<Counted> = (0..n).rev().map(Counted).collect();
+        COMPARISONS.with(|c| c.set(0));
+        assert!(reject_repeats("f", &values).is_ok());
+        let comparisons = COMPARISONS.with(|c| c.get());
+        // n log2 n is 49 152; checking each value against those before it,
+        // n²/2, is 8 386 560.
+        assert!(comparisons < 8 * 49_152, "{comparisons} comparisons");
+    }
+
+    #[test]
+    fn repeats_are_found_in_n_log_n_and_the_first_is_named() {
+        let err = reject_repeats("f", &[3, 1, 2, 1, 3])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "f: `1` is listed twice");
+        let err = reject_repeats("f", &[0.5, -0.0, 0.0])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "f: `0` is listed twice");
+        let many: Vec<i64> = (0..200_000).map(|i| (i * 7919) % 200_003).collect();
+        assert!(reject_repeats("f", &many).is_ok());
+    }
 }

@@ -1,6 +1,7 @@
 //! Integration tests: golden values from MODEL.md, invariants, and the CLI
 //! run on the shipped files.
 
+mod bad_inputs;
 mod cli;
 mod common;
 mod conventional;
@@ -10,6 +11,8 @@ mod files;
 mod hybrid;
 mod kinematics_props;
 mod merge;
+mod mutated_inputs;
+mod outputs;
 mod seams;
 mod signals;
 mod slurm;

@@ -160,11 +160,21 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     let range = shard.range(sweep.grid.size());
     let progress = Progress::new(range.end - range.start)?;
     let header = Layout::of(&sweep).header();
+    // A design whose evaluation panics is a counted failure with its message
+    // in summary.json; the default hook would print each (with a backtrace).
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
     let outcome = if args.all {
-        pool.install(|| run_with_all(&sweep, shard, &progress, &header, &out))?
+        pool.install(|| run_with_all(&sweep, shard, &progress, &header, &out))
     } else {
-        pool.install(|| sweep.run(shard, &progress, None))?
+        pool.install(|| {
+            sweep
+                .run(shard, &progress, None)
+                .map_err(anyhow::Error::from)
+        })
     };
+    std::panic::set_hook(hook);
+    let outcome = outcome?;
     if let Some(bar) = &progress.bar {
         bar.finish_and_clear();
     }

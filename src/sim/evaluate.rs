@@ -200,8 +200,13 @@ pub fn evaluate_on<P: Powertrain>(
     let performance = performance(vehicle, powertrain);
     let reports: Vec<(String, CycleReport)> = cycles
         .iter()
-        .map(|cycle| (cycle.name.clone(), cycle_report(vehicle, powertrain, cycle)))
-        .collect();
+        .map(|cycle| {
+            Ok((
+                cycle.name.clone(),
+                cycle_report(vehicle, powertrain, cycle)?,
+            ))
+        })
+        .collect::<Result<_>>()?;
     let weighted = (!reports.is_empty() && cycles.iter().all(|c| c.weight > 0.0))
         .then(|| weighted_report(cycles, &reports));
     Ok(VehicleReport {
@@ -226,14 +231,18 @@ pub fn performance<P: Powertrain>(vehicle: &Vehicle<P>, powertrain: &P) -> Perfo
     )
 }
 
-fn cycle_report<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, cycle: &PreparedCycle) -> CycleReport {
+fn cycle_report<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    pt: &P,
+    cycle: &PreparedCycle,
+) -> Result<CycleReport> {
     let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
     if pt.hybrid().is_some() {
         hybrid_cycle(vehicle, pt, &forces)
     } else if pt.storage().is_some() {
         electric_cycle(vehicle, pt, &forces)
     } else {
-        conventional_cycle(vehicle, pt, &forces)
+        Ok(conventional_cycle(vehicle, pt, &forces))
     }
 }
 
@@ -290,7 +299,7 @@ fn electric_cycle<P: Powertrain>(
     vehicle: &Vehicle<P>,
     pt: &P,
     forces: &CycleForces,
-) -> CycleReport {
+) -> Result<CycleReport> {
     let storage = pt.storage().unwrap_or(Storage {
         window: SocWindow { min: 0.0, max: 1.0 },
         charger_efficiency: 1.0,
@@ -301,10 +310,10 @@ fn electric_cycle<P: Powertrain>(
     let distance_m = forces.kinematics().distance_m();
     let dc = wh_per_km(t.chemical_j, distance_m);
     let ac = dc / storage.charger_efficiency;
-    CycleReport {
+    Ok(CycleReport {
         energy_wh_per_km: ac,
         ghg_g_per_km: ac * vehicle.grid_ghg_g_per_kwh / 1000.0,
-        range_km: range::range_m(pt, forces, &pass, storage.window.min) / 1000.0,
+        range_km: range::range_m(pt, forces, &pass, storage.window.min)? / 1000.0,
         electric: Some(ElectricCycleReport {
             electricity_dc_wh_per_km: dc,
             electricity_ac_wh_per_km: ac,
@@ -314,20 +323,24 @@ fn electric_cycle<P: Powertrain>(
             battery_limited_steps: t.battery_limited_steps,
         }),
         ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0, t.demand_j)
-    }
+    })
 }
 
-fn hybrid_cycle<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, forces: &CycleForces) -> CycleReport {
+fn hybrid_cycle<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    pt: &P,
+    forces: &CycleForces,
+) -> Result<CycleReport> {
     let (mass, r_w) = (vehicle.test_mass_kg(), vehicle.glider.wheel_radius_m);
     let plug_in = pt.hybrid().is_some_and(|h| h.plug_in);
     let cd = if plug_in {
-        hybrid::cd_run(pt, forces, mass, r_w)
+        hybrid::cd_run(pt, forces, mass, r_w)?
     } else {
         Default::default()
     };
     let distance_m = forces.kinematics().distance_m();
     let Some(cs) = hybrid::cs_run(pt, forces, mass, r_w, Minimiser::FewCandidates) else {
-        return CycleReport::empty(distance_m);
+        return Ok(CycleReport::empty(distance_m));
     };
     let fuel = &vehicle.fuel;
     let inputs = UfInputs {
@@ -341,13 +354,13 @@ fn hybrid_cycle<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, forces: &CycleForce
     let mut misses = cd.misses;
     misses.merge(&cs.first.misses);
     let demand_j = cd.demand_j + cs.first.demand_j;
-    CycleReport {
+    Ok(CycleReport {
         energy_wh_per_km: report.uf_total_wh_per_km,
         ghg_g_per_km: report.uf_ghg_g_per_km,
         range_km: report.total_range_km,
         hybrid: Some(report),
         ..CycleReport::empty(distance_m).with_misses(&misses, true, demand_j)
-    }
+    })
 }
 
 impl CycleReport {

@@ -10,14 +10,13 @@
 use serde::Serialize;
 
 use crate::components::CycleForces;
+use crate::error::Result;
 use crate::powertrain::control::Minimiser;
 use crate::powertrain::{
     Control, CycleTotals, HybridSetup, Pass, Powertrain, Stop, Storage, TraceMisses,
 };
 use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
 
-/// CD passes after which the run gives up (a pack that never depletes).
-const MAX_CD_PASSES: usize = 1_000_000;
 /// Runs the SOC balancing may take.
 const MAX_CS_RUNS: usize = 10;
 /// Net chemical energy below this share of the cycle's fuel energy is
@@ -91,10 +90,10 @@ fn hybrid_of(pt: &impl Powertrain) -> Option<(HybridSetup, Storage)> {
 
 /// The CD run: passes of the cycle from the top of the window until the CS
 /// SOC is reached (empty for a powertrain that is no hybrid).
-pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64) -> CdRun {
+pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64) -> Result<CdRun> {
     let mut cd = CdRun::default();
     let Some((setup, storage)) = hybrid_of(pt) else {
-        return cd;
+        return Ok(cd);
     };
     let mut pass = Pass {
         mass_kg,
@@ -105,8 +104,11 @@ pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64
         control: Control::ChargeDepleting,
     };
     let mut first_start = None;
-    for _ in 0..MAX_CD_PASSES {
+    let mut bound = usize::MAX;
+    let mut done = 0;
+    while done < bound {
         let t = pt.run_pass(forces, &pass, |_| {});
+        done += 1;
         if first_start.is_none() {
             first_start = t.electric_until_m.map(|d| cd.range_m + d);
         }
@@ -124,11 +126,16 @@ pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64
         if t.stopped || t.distance_m <= 0.0 || t.soc_end >= pass.soc_start {
             break;
         }
+        if done == 1 {
+            let drop = pass.soc_start - t.soc_end;
+            bound =
+                crate::sim::range::pass_bound(pass.soc_start, setup.cs_soc_target, drop, forces)?;
+        }
         pass.soc_start = t.soc_end;
         pass.engine_on = t.engine_on_at_end;
     }
     cd.electric_range_m = first_start.unwrap_or(cd.range_m);
-    cd
+    Ok(cd)
 }
 
 /// The SOC-balanced CS run with the configured strategy (`None` for a

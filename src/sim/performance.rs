@@ -99,25 +99,34 @@ pub fn acceleration_times<const N: usize>(
 
 /// Highest speed with tractive force ≥ road load on the flat, m/s (to 1e-6 m/s).
 pub fn top_speed_mps(traction: &impl Traction, road: &impl RoadLoad, mass_kg: f64) -> f64 {
+    /// Scan step below the speed limit, m/s (coarser only for limits beyond
+    /// `MAX_SCAN_STEPS` of it, so the scan is bounded).
     const SCAN_STEP_MPS: f64 = 0.05;
+    const MAX_SCAN_STEPS: f64 = 20_000.0;
+    /// Bisection steps: halving any double bracket to 1e-7 m/s takes fewer.
+    const MAX_BISECTIONS: usize = 1100;
     let r_w = road.wheel_radius_m();
     let surplus = |v: f64| {
         traction.max_tractive_force_n(v, r_w) - road.moving_terms(v, 0.0, 1.0).force_n(mass_kg)
     };
     let limit = traction.speed_limit_mps(r_w);
-    if surplus(limit) >= 0.0 {
+    if !limit.is_finite() || surplus(limit) >= 0.0 {
         return limit;
     }
+    let step = SCAN_STEP_MPS.max(limit / MAX_SCAN_STEPS);
     let mut high = limit;
-    let mut low = limit - SCAN_STEP_MPS;
+    let mut low = limit - step;
     while low > 0.0 && surplus(low) < 0.0 {
         high = low;
-        low -= SCAN_STEP_MPS;
+        low -= step;
     }
     if low <= 0.0 {
         return 0.0;
     }
-    while high - low > 1e-7 {
+    for _ in 0..MAX_BISECTIONS {
+        if high - low <= 1e-7 {
+            break;
+        }
         let mid = 0.5 * (low + high);
         if surplus(mid) >= 0.0 {
             low = mid;

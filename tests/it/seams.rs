@@ -253,3 +253,41 @@ fn a_toy_powertrain_runs_cycles_performance_and_a_design_problem() {
     assert!(strong.metrics[accel].unwrap() < weak.metrics[accel].unwrap_or(f64::INFINITY));
     assert!(weak.violation.unwrap() > 0.0);
 }
+
+/// Designs that panic for negative forces (a stand-in for any defect).
+struct PanickySpace;
+
+impl DesignSpace for PanickySpace {
+    type Powertrain = WheelDrive;
+
+    fn parameter_names(&self) -> Vec<String> {
+        vec!["max_force_n".into()]
+    }
+
+    fn build(&self, x: &[f64]) -> Result<Vehicle<WheelDrive>> {
+        assert!(x[0] >= 0.0, "a negative force of {} N", x[0]);
+        ForceSpace.build(x)
+    }
+}
+
+#[test]
+fn a_design_whose_evaluation_panics_is_a_counted_failure() {
+    // Issue 9 #10: the last line of defence, catch_unwind at the design
+    // boundary.
+    let base = ForceSpace.build(&[6000.0]).unwrap();
+    let goals = Goals {
+        objectives: vec!["energy_wh_per_km".into()],
+        constraints: None,
+        max_trace_miss_pct: 5.0,
+    };
+    let problem = DesignProblem::new(PanickySpace, &base, goals).unwrap();
+    let failed = problem.evaluate(&[-1.0]);
+    let failure = failed.failure.expect("a failure");
+    assert_eq!(failure.reason, "evaluation panicked");
+    assert!(
+        failure.message.contains("a negative force of -1 N"),
+        "{failure:?}"
+    );
+    assert!(!failed.feasible && failed.metrics.iter().all(Option::is_none));
+    assert!(problem.evaluate(&[6000.0]).failure.is_none());
+}

@@ -106,7 +106,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     let range = shard.range(sweep.grid.size());
     let progress = Progress::new(range.end - range.start)?;
     let header = Layout::of(&sweep).header();
-    let outcome = if args.all {
+    let mut outcome = if args.all {
         pool.install(|| run_with_all(&sweep, shard, &progress, &header, &out))?
     } else {
         pool.install(|| sweep.run(shard, &progress, None))?
@@ -114,8 +114,40 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     if let Some(bar) = &progress.bar {
         bar.finish_and_clear();
     }
-    write_outputs(&out, &header, &outcome)?;
-    Ok(summary_line(&outcome.summary, &out))
+    finish(&out, &header, &mut outcome)
+}
+
+/// Records the command line, writes the outputs, warns about a front at
+/// an axis's bound and returns the summary line.
+fn finish(out: &Path, header: &[String], outcome: &mut Outcome) -> anyhow::Result<String> {
+    outcome.summary.command = Some(command_line());
+    write_outputs(out, header, outcome)?;
+    for warning in outcome
+        .summary
+        .front_at_bounds
+        .iter()
+        .filter_map(|b| b.warning())
+    {
+        eprintln!("pevsize: warning: {warning}");
+    }
+    Ok(summary_line(&outcome.summary, out))
+}
+
+/// This process's command line, arguments quoted where a shell needs it.
+fn command_line() -> String {
+    let quote = |arg: String| {
+        let plain = arg
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+        if plain && !arg.is_empty() {
+            arg
+        } else {
+            format!("'{}'", arg.replace('\'', "'\\''"))
+        }
+    };
+    let mut words = vec!["pevsize".to_string()];
+    words.extend(std::env::args().skip(1).map(quote));
+    words.join(" ")
 }
 
 /// `sweep-out/<stem>/` (or `sweep-out/<stem>.shard-K-of-N/`) in the
@@ -220,9 +252,8 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<String> {
     let header = header.unwrap_or_default();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let outcome = Outcome { front, summary };
-    write_outputs(&args.out, &header, &outcome)?;
-    Ok(summary_line(&outcome.summary, &args.out))
+    let mut outcome = Outcome { front, summary };
+    finish(&args.out, &header, &mut outcome)
 }
 
 fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {

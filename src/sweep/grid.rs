@@ -14,11 +14,16 @@
 //! ⌊d / s_j⌋ mod n_j on axis j, where s_j is the product of the lengths of
 //! the axes after j. Shard K of N is the contiguous range
 //! ⌊K·M/N⌋..⌊(K+1)·M/N⌋ of the M designs.
+//!
+//! `limit = "lower" | "upper" | "both"` declares an axis's bound a limit of
+//! the design space rather than a choice of the grid (see [`super::bounds`]);
+//! it does not change the designs or the grid hash.
 
 use std::ops::Range;
 
 use serde::Deserialize;
 
+use super::bounds::Limit;
 use crate::error::{Error, Result};
 
 /// Most values one range axis may have.
@@ -36,6 +41,8 @@ pub(super) struct AxisSpec {
     from: Option<toml::Value>,
     to: Option<toml::Value>,
     step: Option<toml::Value>,
+    /// Bounds that are limits of the design space (no edge warning).
+    limit: Option<Limit>,
 }
 
 /// The values of one axis.
@@ -54,6 +61,8 @@ pub struct Axis {
     pub path: String,
     /// The values, in the order enumerated.
     pub values: AxisValues,
+    /// Bounds declared limits of the design space (`limit = "lower"`).
+    pub limit: Option<Limit>,
 }
 
 impl Axis {
@@ -110,6 +119,7 @@ impl Axis {
         let axis = Axis {
             path: spec.path.clone(),
             values,
+            limit: spec.limit,
         };
         if axis.is_empty() {
             return Err(Error::invalid(field, "the axis has no values"));

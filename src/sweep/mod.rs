@@ -19,7 +19,8 @@
 //!
 //! [`problem`] is the design problem, [`grid`] parses the axes and numbers
 //! the designs, [`pareto`] filters fronts, [`run`] is the grid solver (a
-//! shard in parallel) and [`output`] formats, parses and merges the rows.
+//! shard in parallel), [`bounds`] counts the front designs at each axis's
+//! bounds (edge warnings) and [`output`] formats, parses and merges the rows.
 //!
 //! ```no_run
 //! use pevsize::sweep::{Shard, Sweep};
@@ -29,6 +30,7 @@
 //! println!("{} designs on the front", outcome.front.len());
 //! ```
 
+pub mod bounds;
 pub mod grid;
 pub mod output;
 pub mod pareto;
@@ -47,6 +49,7 @@ use crate::config::{self, vehicle::CheckSpec};
 use crate::error::{Error, Result};
 use crate::vehicle::Vehicle;
 
+pub use bounds::{AxisBounds, Limit};
 pub use grid::{Axis, AxisValues, Grid, Shard};
 pub use output::{DesignRow, FailureCount, FrontKind, Summary};
 pub use problem::{DesignProblem, DesignSpace, Evaluation, FileDesignSpace, Goals};

@@ -16,6 +16,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::bounds::AxisBounds;
 use super::pareto::{objective_key, Candidate};
 use super::problem::{Evaluation, Failure};
 use super::run::Tally;
@@ -291,6 +292,12 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// Designs evaluated per second of wall time.
     pub designs_per_s: f64,
+    /// Per axis, the front designs at its lowest and highest value.
+    #[serde(default)]
+    pub front_at_bounds: Vec<AxisBounds>,
+    /// The command line that wrote this output (set by the caller).
+    #[serde(default)]
+    pub command: Option<String>,
 }
 
 /// One shard's output, read back for a merge.

@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::bounds::{front_at_bounds, AxisBounds};
 use super::output::{DesignRow, FailureCount, FrontKind, Layout, Summary};
 use super::pareto::FrontBuilder;
 use super::problem::DesignProblem;
@@ -120,6 +121,8 @@ impl Sweep {
             constraints: self.problem.constraints.clone(),
             wall_time_s: 0.0,
             designs_per_s: 0.0,
+            front_at_bounds: self.grid.axes.iter().map(AxisBounds::of).collect(),
+            command: None,
         }
     }
 }
@@ -258,6 +261,7 @@ impl Tally {
             failures: self.failures,
             wall_time_s,
             designs_per_s: self.designs as f64 / wall_time_s.max(1e-9),
+            front_at_bounds: front_at_bounds(&template.front_at_bounds, &front),
             ..template
         };
         (front, summary)

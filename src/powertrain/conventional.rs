@@ -482,8 +482,8 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// while its lock-up speed is below it.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         let force_in = |gear: usize| {
-            self.full_load(gear, speed_mps, r_w)
-                .map_or(0.0, |f| self.gearbox.wheel_force_n(gear, f.clutch_nm, r_w))
+            self.max_tractive_force_in_gear_n(gear, speed_mps, r_w)
+                .unwrap_or(0.0)
         };
         match self.control.shift {
             Shift::Economy => (0..self.gearbox.gear_count())
@@ -496,5 +496,12 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     fn speed_limit_mps(&self, r_w: f64) -> f64 {
         let top = self.gearbox.gear_count() - 1;
         self.engine.max_speed_radps() * r_w / self.gearbox.ratio(top)
+    }
+
+    fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
+        (gear < self.gearbox.gear_count()).then(|| {
+            self.full_load(gear, speed_mps, r_w)
+                .map_or(0.0, |f| self.gearbox.wheel_force_n(gear, f.clutch_nm, r_w))
+        })
     }
 }

@@ -53,6 +53,18 @@ pub trait Traction {
 
     /// Highest road speed any machine speed limit allows, m/s.
     fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64;
+
+    /// Full-load tractive force in gear `gear` (0 = first) at `speed_mps`,
+    /// N; `None` when there is no such gear (default: one gear with the
+    /// best force). For tractive-force diagrams.
+    fn max_tractive_force_in_gear_n(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+    ) -> Option<f64> {
+        (gear == 0).then(|| self.max_tractive_force_n(speed_mps, wheel_radius_m))
+    }
 }
 
 /// A step's demand at the wheels.
@@ -534,6 +546,15 @@ impl Traction for AnyPowertrain {
 
     fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64 {
         dispatch!(self, pt => pt.speed_limit_mps(wheel_radius_m))
+    }
+
+    fn max_tractive_force_in_gear_n(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+    ) -> Option<f64> {
+        dispatch!(self, pt => pt.max_tractive_force_in_gear_n(gear, speed_mps, wheel_radius_m))
     }
 }
 

@@ -66,27 +66,65 @@ pub fn acceleration_times<const N: usize>(
     test: &PerformanceTest,
     targets_mps: [f64; N],
 ) -> [Option<f64>; N] {
-    let r_w = road.wheel_radius_m();
-    let inertia_kg = mass_kg * road.inertia_factor();
     let top = targets_mps.iter().copied().fold(0.0, f64::max);
     let mut times = [None; N];
+    acceleration_run(traction, road, mass_kg, test, top, |step| {
+        for (slot, &target) in times.iter_mut().zip(&targets_mps) {
+            if slot.is_none() && step.v_end_mps >= target {
+                *slot = Some(
+                    step.t_start_s
+                        + step.dt_s * (target - step.v_start_mps)
+                            / (step.v_end_mps - step.v_start_mps),
+                );
+            }
+        }
+    });
+    times
+}
+
+/// One Euler step of a full-load run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WotStep {
+    /// Time at the start of the step, s.
+    pub t_start_s: f64,
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Speed at the start of the step, m/s.
+    pub v_start_mps: f64,
+    /// Speed at the end of the step, m/s.
+    pub v_end_mps: f64,
+}
+
+/// The full-load run from rest on the flat (explicit Euler, MODEL.md §9)
+/// until `until_mps`, the test's time limit or the end of acceleration,
+/// handing every step to `observe`.
+pub fn acceleration_run(
+    traction: &impl Traction,
+    road: &impl RoadLoad,
+    mass_kg: f64,
+    test: &PerformanceTest,
+    until_mps: f64,
+    mut observe: impl FnMut(WotStep),
+) {
+    let r_w = road.wheel_radius_m();
+    let inertia_kg = mass_kg * road.inertia_factor();
     let (mut t, mut v) = (0.0, 0.0);
-    while v < top && t < test.max_time_s {
+    while v < until_mps && t < test.max_time_s {
         let resistance_n = road.moving_terms(v, 0.0, 1.0).force_n(mass_kg);
         let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) / inertia_kg;
         if accel <= 0.0 {
             break;
         }
         let v_next = v + accel * test.dt_s;
-        for (slot, &target) in times.iter_mut().zip(&targets_mps) {
-            if slot.is_none() && v_next >= target {
-                *slot = Some(t + test.dt_s * (target - v) / (v_next - v));
-            }
-        }
+        observe(WotStep {
+            t_start_s: t,
+            dt_s: test.dt_s,
+            v_start_mps: v,
+            v_end_mps: v_next,
+        });
         t += test.dt_s;
         v = v_next;
     }
-    times
 }
 
 /// Highest speed with tractive force ≥ road load on the flat, m/s (to 1e-6 m/s).

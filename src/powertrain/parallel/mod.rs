@@ -205,28 +205,37 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
 
     fn full_load_force_n(&self, speed_mps: f64, r_w: f64, motor_electrical_w: f64) -> f64 {
         (0..self.gearbox.gear_count())
-            .map(|gear| {
-                let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
-                if lock > self.motor.max_speed_radps() {
-                    return 0.0;
-                }
-                let line = self.motor.at_speed(lock);
-                let motor_nm = if lock > 0.0 && motor_electrical_w > 0.0 {
-                    line.max_torque_nm()
-                        .min(line.torque_for_power_nm(motor_electrical_w))
-                } else {
-                    line.max_torque_nm() * f64::from(motor_electrical_w > 0.0)
-                };
-                let engine_speed = if gear == 0 {
-                    lock.max(self.launch_speed_radps)
-                } else {
-                    lock
-                };
-                let engine_nm = self.engine.max_torque_nm(engine_speed);
-                self.gearbox
-                    .wheel_force_n(gear, motor_nm.max(0.0) + engine_nm, r_w)
-            })
+            .map(|gear| self.gear_force_n(gear, speed_mps, r_w, motor_electrical_w))
             .fold(0.0, f64::max)
+    }
+
+    /// What the battery gives the motor at full load: its discharge limit at
+    /// the top of the window after the accessory load, W.
+    fn wot_battery_w(&self) -> f64 {
+        self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w
+    }
+
+    /// Both machines at full load in `gear`, the motor within `motor_electrical_w`, N.
+    fn gear_force_n(&self, gear: usize, speed_mps: f64, r_w: f64, motor_electrical_w: f64) -> f64 {
+        let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+        if lock > self.motor.max_speed_radps() {
+            return 0.0;
+        }
+        let line = self.motor.at_speed(lock);
+        let motor_nm = if lock > 0.0 && motor_electrical_w > 0.0 {
+            line.max_torque_nm()
+                .min(line.torque_for_power_nm(motor_electrical_w))
+        } else {
+            line.max_torque_nm() * f64::from(motor_electrical_w > 0.0)
+        };
+        let engine_speed = if gear == 0 {
+            lock.max(self.launch_speed_radps)
+        } else {
+            lock
+        };
+        let engine_nm = self.engine.max_torque_nm(engine_speed);
+        self.gearbox
+            .wheel_force_n(gear, motor_nm.max(0.0) + engine_nm, r_w)
     }
 }
 
@@ -359,9 +368,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
     /// ω_launch in first gear below it; motor within the battery's discharge
     /// limit at the top of the window).
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        let battery_w =
-            self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w;
-        self.full_load_force_n(speed_mps, r_w, battery_w)
+        self.full_load_force_n(speed_mps, r_w, self.wot_battery_w())
     }
 
     /// The engine's full load plus what the usable window supplies over `duration_s`.
@@ -374,5 +381,10 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
         let top = self.gearbox.gear_count() - 1;
         let limit = self.motor.max_speed_radps();
         limit * r_w / self.gearbox.ratio(top)
+    }
+
+    fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
+        (gear < self.gearbox.gear_count())
+            .then(|| self.gear_force_n(gear, speed_mps, r_w, self.wot_battery_w()))
     }
 }

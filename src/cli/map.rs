@@ -1,12 +1,12 @@
 //! `pevsize map`: the engine's (or motor's) efficiency map and full-load
 //! curve as CSV.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 
 use super::output::csv_text;
-use pevsize::powertrain::Powertrain;
+use pevsize::powertrain::{Machine, Powertrain};
 use pevsize::sim::map::{efficiency_map, MapPoint};
 use pevsize::Vehicle;
 
@@ -54,19 +54,30 @@ fn rows(points: &[MapPoint]) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// The machine to map: the motor with `motor`, else the engine (or the
+/// only machine); `file` names the vehicle file in errors.
+pub(super) fn select_machine<'a>(
+    vehicle: &'a Vehicle,
+    motor: bool,
+    file: &Path,
+) -> anyhow::Result<Machine<'a>> {
+    let Some(powertrain) = &vehicle.powertrain else {
+        bail!("{}: has no engine or motor to map", file.display());
+    };
+    let mut machines = powertrain.machines();
+    let role = if motor { "motor" } else { "engine" };
+    let index = machines
+        .iter()
+        .position(|m| m.role == role)
+        .or((!motor && !machines.is_empty()).then_some(0))
+        .ok_or_else(|| anyhow::anyhow!("{}: has no {role} to map", file.display()))?;
+    Ok(machines.swap_remove(index))
+}
+
 /// Builds the map and prints it or writes it to `--out`.
 pub fn run(args: &MapArgs) -> anyhow::Result<String> {
     let vehicle = Vehicle::from_file(&args.vehicle)?;
-    let Some(powertrain) = &vehicle.powertrain else {
-        bail!("{}: has no engine or motor to map", args.vehicle.display());
-    };
-    let machines = powertrain.machines();
-    let role = if args.motor { "motor" } else { "engine" };
-    let machine = machines
-        .iter()
-        .find(|m| m.role == role)
-        .or_else(|| machines.first().filter(|_| !args.motor))
-        .ok_or_else(|| anyhow::anyhow!("{}: has no {role} to map", args.vehicle.display()))?;
+    let machine = select_machine(&vehicle, args.motor, &args.vehicle)?;
     let points = efficiency_map(machine.map.as_ref(), args.speeds, args.torques);
     let text = csv_text(&HEADER, &rows(&points))?;
     match &args.out {

@@ -5,6 +5,8 @@
 mod cycles;
 mod map;
 mod output;
+mod plot;
+mod report;
 mod simulate;
 mod sweep;
 mod wheels;
@@ -40,6 +42,10 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the outputs of `sweep --shard K/N` into the front of their union.
     Merge(sweep::MergeArgs),
+    /// Figures as SVG: a sweep's front, an efficiency map, the tractive-force diagram, a trace.
+    Plot(plot::PlotArgs),
+    /// One self-contained HTML page of a sweep's output folder.
+    Report(report::ReportArgs),
 }
 
 /// Runs the CLI and maps the outcome to an exit code.
@@ -52,6 +58,8 @@ pub fn main() -> ExitCode {
         Command::Map(a) => map::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Merge(a) => sweep::merge(&a),
+        Command::Plot(a) => plot::run(&a),
+        Command::Report(a) => report::run(&a),
     }
     .and_then(|text| write_stdout(&text));
     match result {

@@ -50,9 +50,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
             );
         }
     }
-    let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
     let single = match &args.cycle {
-        Some(name) => Some(PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?),
+        Some(name) => Some(prepared_cycle(&vehicle, Some(name))?),
         None => None,
     };
     let report = match &single {
@@ -63,7 +62,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
     if let Some(path) = &args.trace {
         let cycle = match single {
             Some(cycle) => cycle,
-            None => PreparedCycle::standard(pevsize::StandardCycle::Udds505, scheme, dt_s)?,
+            None => prepared_cycle(&vehicle, None)?,
         };
         write_trace(&vehicle, &cycle, path)?;
     }
@@ -78,6 +77,19 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
         ),
         Format::Table => Ok(table(&report)),
     }
+}
+
+/// Cycle `name` (standard name or CSV file; default udds505) prepared for
+/// the vehicle's scheme and step.
+pub(super) fn prepared_cycle(
+    vehicle: &Vehicle,
+    name: Option<&str>,
+) -> anyhow::Result<PreparedCycle> {
+    let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
+    Ok(match name {
+        Some(name) => PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?,
+        None => PreparedCycle::standard(pevsize::StandardCycle::Udds505, scheme, dt_s)?,
+    })
 }
 
 fn write_trace(vehicle: &Vehicle, cycle: &PreparedCycle, path: &Path) -> anyhow::Result<()> {

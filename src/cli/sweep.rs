@@ -256,7 +256,8 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<String> {
     finish(&args.out, &header, &mut outcome)
 }
 
-fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
+/// The header and front of a sweep output folder, with its summary.
+pub(super) fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
     let text = std::fs::read_to_string(dir.join(SUMMARY))
         .with_context(|| format!("cannot read {SUMMARY}"))?;
     let summary: Summary =

@@ -24,6 +24,15 @@ pub enum Limit {
 }
 
 impl Limit {
+    /// Its name in files: `lower`, `upper` or `both`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Limit::Lower => "lower",
+            Limit::Upper => "upper",
+            Limit::Both => "both",
+        }
+    }
+
     fn covers_lower(limit: Option<Limit>) -> bool {
         matches!(limit, Some(Limit::Lower | Limit::Both))
     }

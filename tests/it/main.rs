@@ -4,9 +4,12 @@
 mod cli;
 mod common;
 mod conventional;
+mod edges;
 mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod plots;
+mod report;
 mod sweep;
 mod wheels_golden;

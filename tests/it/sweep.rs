@@ -10,7 +10,7 @@ use pevsize::sweep::{AxisValues, Sweep};
 use crate::common::{pevsize, pevsize_error, vehicle};
 
 /// A vehicle file in `dir` extending a shipped one with a `[sweep]` table.
-fn sweep_file(dir: &Path, name: &str, base: &str, sweep: &str) -> PathBuf {
+pub(crate) fn sweep_file(dir: &Path, name: &str, base: &str, sweep: &str) -> PathBuf {
     let path = dir.join(name);
     let text = format!(
         "extends = {:?}\n\n[sweep]\n{sweep}\n",
@@ -30,7 +30,7 @@ axes = [
 ]"#;
 
 #[track_caller]
-fn run_ok(dir: &Path, args: &[&str]) -> String {
+pub(crate) fn run_ok(dir: &Path, args: &[&str]) -> String {
     let out = pevsize(dir, args);
     assert!(
         out.status.success(),
@@ -40,11 +40,11 @@ fn run_ok(dir: &Path, args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-fn read(path: PathBuf) -> String {
+pub(crate) fn read(path: PathBuf) -> String {
     fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-fn summary(dir: &Path) -> serde_json::Value {
+pub(crate) fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&read(dir.join("summary.json"))).unwrap()
 }
 

@@ -158,7 +158,7 @@ fn read_others(
     let mut reader = csv::Reader::from_reader(file);
     let mut others = Vec::new();
     for (i, record) in reader.records().enumerate() {
-        if i as u64 % stride != 0 {
+        if !(i as u64).is_multiple_of(stride) {
             continue;
         }
         let record = record.with_context(|| format!("{}", path.display()))?;

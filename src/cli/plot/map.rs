@@ -88,6 +88,9 @@ pub fn run(args: &MapPlotArgs) -> anyhow::Result<String> {
     super::write_svg(&args.out, &svg, &format!("{} map", machine.role))
 }
 
+/// A contour line: (rpm, N·m) points.
+type Polyline = Vec<(f64, f64)>;
+
 /// The efficiency map on a (speed, fraction of full load) grid.
 struct MapGrid {
     /// Speeds, rpm, ascending.
@@ -147,7 +150,7 @@ impl MapGrid {
     }
 
     /// The efficiency contours: (level, polylines in (rpm, N·m)).
-    fn contours(&self) -> anyhow::Result<Vec<(f64, Vec<Vec<(f64, f64)>>)>> {
+    fn contours(&self) -> anyhow::Result<Vec<(f64, Vec<Polyline>)>> {
         let peak = self.peak_efficiency();
         let top = (peak / CONTOUR_STEP).ceil() as usize;
         let levels: Vec<f64> = (1..top)
@@ -176,7 +179,7 @@ impl MapGrid {
 
     /// A contour ring split where it runs along the grid's border (the
     /// builder closes rings outside the grid), mapped to (rpm, N·m).
-    fn interior_runs(&self, ring: &[contour::Pt], dx: usize, dy: usize) -> Vec<Vec<(f64, f64)>> {
+    fn interior_runs(&self, ring: &[contour::Pt], dx: usize, dy: usize) -> Vec<Polyline> {
         let on_border =
             |c: &contour::Pt| c.x <= 0.0 || c.y <= 0.0 || c.x >= dx as f64 || c.y >= dy as f64;
         let mut runs = vec![Vec::new()];

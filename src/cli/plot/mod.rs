@@ -226,7 +226,7 @@ pub fn axis_label(name: &str) -> String {
                 .filter(|s| !s.is_empty())
                 .map(|s| (s, *unit))
         })
-        .unwrap_or_else(|| match leaf {
+        .unwrap_or(match leaf {
             "mpg" => (name, "mpg"),
             "series" | "parallel" => (name, "cells"),
             _ => (name, "–"),

@@ -60,6 +60,16 @@ fn assert_finite(doc: &roxmltree::Document<'_>) {
     }
 }
 
+/// Runs `pevsize args` in `dir` and returns the SVG it wrote to `file`,
+/// checked to be XML with finite coordinates.
+#[track_caller]
+fn figure(dir: &Path, args: &[&str], file: &str) -> String {
+    run_ok(dir, args);
+    let svg = read(dir.join(file));
+    assert_finite(&parse(&svg));
+    svg
+}
+
 #[track_caller]
 fn assert_labels(texts: &[String], labels: &[&str]) {
     for label in labels {
@@ -154,13 +164,9 @@ fn the_front_plot_takes_any_column_and_names_the_valid_ones() {
 fn the_engine_map_has_contours_full_load_and_cycle_operating_points() {
     let tmp = tempfile::tempdir().unwrap();
     let car = vehicle("hrv.toml");
-    run_ok(
-        tmp.path(),
-        &["plot", "map", car.to_str().unwrap(), "--cycle", "udds"],
-    );
-    let svg = read(tmp.path().join("map.svg"));
+    let args = ["plot", "map", car.to_str().unwrap(), "--cycle", "udds"];
+    let svg = figure(tmp.path(), &args, "map.svg");
     let doc = parse(&svg);
-    assert_finite(&doc);
     let texts = texts(&doc);
     assert_labels(&texts, &["speed (rpm)", "torque (N·m)", "full load"]);
     assert!(
@@ -192,33 +198,35 @@ fn the_engine_map_has_contours_full_load_and_cycle_operating_points() {
 fn a_hybrid_motor_map_is_drawn_from_its_charge_sustaining_run() {
     let tmp = tempfile::tempdir().unwrap();
     let car = vehicle("phev.toml");
-    run_ok(
-        tmp.path(),
-        &[
-            "plot",
-            "map",
-            car.to_str().unwrap(),
-            "--motor",
-            "-o",
-            "m.svg",
-        ],
-    );
-    let svg = read(tmp.path().join("m.svg"));
+    let args = [
+        "plot",
+        "map",
+        car.to_str().unwrap(),
+        "--motor",
+        "-o",
+        "m.svg",
+    ];
+    let svg = figure(tmp.path(), &args, "m.svg");
     let doc = parse(&svg);
-    assert_finite(&doc);
     assert!(svg.contains("motor map, udds505 operating points"));
     assert!(!of_class(&doc, "operating-point").is_empty());
 }
 
+/// The texts of the tractive-force diagram of shipped vehicle `file`.
+fn wot_texts(file: &str) -> Vec<String> {
+    let tmp = tempfile::tempdir().unwrap();
+    let car = vehicle(file);
+    let svg = figure(
+        tmp.path(),
+        &["plot", "wot", car.to_str().unwrap()],
+        "wot.svg",
+    );
+    texts(&parse(&svg))
+}
+
 #[test]
 fn the_wot_diagram_shows_every_gear_four_grades_and_the_simulated_run() {
-    let tmp = tempfile::tempdir().unwrap();
-    let car = vehicle("hrv.toml");
-    run_ok(tmp.path(), &["plot", "wot", car.to_str().unwrap()]);
-    let svg = read(tmp.path().join("wot.svg"));
-    let doc = parse(&svg);
-    assert_finite(&doc);
-    let texts = texts(&doc);
+    let texts = wot_texts("hrv.toml");
     assert_labels(
         &texts,
         &[
@@ -235,6 +243,7 @@ fn the_wot_diagram_shows_every_gear_four_grades_and_the_simulated_run() {
         ],
     );
     assert!(!texts.iter().any(|t| t == "gear 7"), "{texts:?}");
+    let car = vehicle("hrv.toml");
     let report = pevsize_json(&["simulate", car.to_str().unwrap(), "--format", "json"]);
     let t = report["performance"]["accel_0_100_kph_s"].as_f64().unwrap();
     let caption = format!("full-load run: 0–100 km/h in {t:.2} s");
@@ -243,12 +252,7 @@ fn the_wot_diagram_shows_every_gear_four_grades_and_the_simulated_run() {
 
 #[test]
 fn an_electric_car_has_one_full_load_curve() {
-    let tmp = tempfile::tempdir().unwrap();
-    let car = vehicle("bev.toml");
-    run_ok(tmp.path(), &["plot", "wot", car.to_str().unwrap()]);
-    let doc_text = read(tmp.path().join("wot.svg"));
-    let doc = parse(&doc_text);
-    let texts = texts(&doc);
+    let texts = wot_texts("bev.toml");
     assert_labels(&texts, &["full load", "road load 20 % grade"]);
     assert!(!texts.iter().any(|t| t.starts_with("gear ")), "{texts:?}");
 }

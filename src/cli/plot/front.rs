@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use plotters::prelude::*;
 
-use super::{axis_label, caption_style, label_style, padded, render, short_number, Marker};
+use super::{axis_label, padded, render, short_number, Marker};
 use pevsize::sweep::output::{DesignRow, Layout};
 use pevsize::sweep::{FrontKind, Summary};
 
@@ -209,14 +209,13 @@ impl FrontChart<'_> {
         root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     ) -> anyhow::Result<Vec<Marker>> {
         let (xr, yr) = self.window();
-        let mut chart = ChartBuilder::on(root)
-            .caption(self.title, caption_style())
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(72)
-            .build_cartesian_2d(xr.clone(), yr.clone())?;
         let (x_desc, y_desc) = (axis_label(self.names[0]), axis_label(self.names[1]));
-        super::draw_axes(&mut chart, &x_desc, &y_desc, None)?;
+        let mut chart = super::titled_chart(
+            root,
+            self.title,
+            (xr.clone(), &x_desc),
+            (yr.clone(), &y_desc),
+        )?;
         let inside = |x: f64, y: f64| xr.contains(&x) && yr.contains(&y);
         let grey = RGBColor(170, 170, 170);
         let red = RGBColor(214, 96, 77);
@@ -237,13 +236,7 @@ impl FrontChart<'_> {
             .legend(|(x, y)| {
                 PathElement::new(vec![(x - 10, y), (x + 10, y)], BLUE.stroke_width(2))
             });
-        chart
-            .configure_series_labels()
-            .label_font(label_style())
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        super::draw_legend(&mut chart)?;
         Ok(self
             .front
             .iter()

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use plotters::prelude::*;
 
-use super::{axis_label, caption_style, label_style, render, short_number, Marker, FONT};
+use super::{axis_label, render, short_number, Marker, FONT};
 use pevsize::sim::map::efficiency_map;
 use pevsize::sim::trace::{trace, TraceRow};
 use pevsize::Vehicle;
@@ -251,17 +251,11 @@ fn draw(
 ) -> anyhow::Result<Vec<Marker>> {
     let (lo, hi) = grid.speed_range_rpm();
     let top_nm = grid.peak_torque_nm() * HEADROOM;
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, caption_style())
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(0.0..hi * 1.02, 0.0..top_nm)?;
-    super::draw_axes(
-        &mut chart,
-        &axis_label("speed_rpm"),
-        &axis_label("torque_nm"),
-        None,
+    let mut chart = super::titled_chart(
+        root,
+        title,
+        (0.0..hi * 1.02, &axis_label("speed_rpm")),
+        (0.0..top_nm, &axis_label("torque_nm")),
     )?;
     for (k, (level, polylines)) in grid.contours()?.iter().enumerate().rev() {
         let color = PALETTE[(PALETTE.len() - 1).saturating_sub(k)];
@@ -292,13 +286,7 @@ fn draw(
             points.driving_share * 100.0
         ))
         .legend(move |(x, y)| Circle::new((x, y), 5, orange.filled()));
-    chart
-        .configure_series_labels()
-        .label_font(label_style())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    super::draw_legend(&mut chart)?;
     let busiest = points.bins.iter().map(|b| b.2).fold(1e-12, f64::max);
     Ok(points
         .bins

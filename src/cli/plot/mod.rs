@@ -77,6 +77,24 @@ fn label_style() -> TextStyle<'static> {
 /// A chart with real axes on an SVG drawing area.
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// A captioned chart on `area` over `x` × `y`, its axes drawn and labelled
+/// `x_desc` and `y_desc`.
+fn titled_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    (x, x_desc): (Range<f64>, &str),
+    (y, y_desc): (Range<f64>, &str),
+) -> anyhow::Result<Chart<'a, 'b>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, caption_style())
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d(x, y)?;
+    draw_axes(&mut chart, x_desc, y_desc, None)?;
+    Ok(chart)
+}
+
 /// Draws the axes of `chart`: labels `x_desc` and `y_desc` (with their
 /// units), short tick numbers (or `y_ticks` names), no minor grid.
 fn draw_axes(
@@ -95,6 +113,18 @@ fn draw_axes(
         .x_label_formatter(&short)
         .y_label_formatter(y_ticks.unwrap_or(&short));
     mesh.draw()?;
+    Ok(())
+}
+
+/// Draws the series labels of `chart` in a box at its upper right.
+fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .label_font(label_style())
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
     Ok(())
 }
 

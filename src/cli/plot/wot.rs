@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::bail;
 use plotters::prelude::*;
 
-use super::{axis_label, caption_style, label_style, padded, render, Marker};
+use super::{axis_label, padded, render, Marker};
 use pevsize::components::RoadLoad;
 use pevsize::powertrain::{AnyPowertrain, Traction};
 use pevsize::sim::performance::{acceleration_run, acceleration_times, WotStep};
@@ -121,17 +121,11 @@ fn draw_forces(
     v_max_mps: f64,
 ) -> anyhow::Result<()> {
     let top_kn = padded(gears.iter().flatten().map(|p| p.1)).end;
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, caption_style())
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(0.0..v_max_mps / MPS_PER_KPH, 0.0..top_kn)?;
-    super::draw_axes(
-        &mut chart,
-        &axis_label("road_speed_kph"),
-        &axis_label("tractive_force_kn"),
-        None,
+    let mut chart = super::titled_chart(
+        area,
+        title,
+        (0.0..v_max_mps / MPS_PER_KPH, &axis_label("road_speed_kph")),
+        (0.0..top_kn, &axis_label("tractive_force_kn")),
     )?;
     for (gear, points) in gears.iter().enumerate() {
         let color = PALETTE[gear % PALETTE.len()];
@@ -165,13 +159,7 @@ fn draw_forces(
             .label(format!("road load {grade} % grade"))
             .legend(move |(x, y)| PathElement::new(vec![(x - 10, y), (x + 10, y)], style));
     }
-    chart
-        .configure_series_labels()
-        .label_font(label_style())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    super::draw_legend(&mut chart)?;
     Ok(())
 }
 
@@ -185,17 +173,11 @@ fn draw_run(
         Some(t) => format!("full-load run: 0–100 km/h in {t:.2} s"),
         None => "full-load run: 100 km/h not reached".to_string(),
     };
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, caption_style())
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(0.0..end_s * 1.02, 0.0..105.0)?;
-    super::draw_axes(
-        &mut chart,
-        &axis_label("time_s"),
-        &axis_label("speed_kph"),
-        None,
+    let mut chart = super::titled_chart(
+        area,
+        &title,
+        (0.0..end_s * 1.02, &axis_label("time_s")),
+        (0.0..105.0, &axis_label("speed_kph")),
     )?;
     chart.draw_series(LineSeries::new(
         run.iter().copied(),

@@ -159,13 +159,10 @@ fn edges(s: &Summary) -> String {
         let Some(limit) = b.limit else { continue };
         let _ = writeln!(
             t,
-            "<p>{}: the {} bound is a declared limit of the design space \
-             ({} and {} of {} front designs at the lowest and highest value).</p>",
+            "<p>{}: declared limit <code>{}</code> (a bound of the design space, not of the grid); \
+             {} and {} of {} front designs at the lowest and highest value.</p>",
             html(&b.axis),
-            match limit {
-                pevsize::sweep::Limit::Both => "lower and the upper",
-                other => other.name(),
-            },
+            limit.name(),
             b.at_lowest,
             b.at_highest,
             b.front_designs

@@ -136,9 +136,11 @@ fn finish(out: &Path, header: &[String], outcome: &mut Outcome) -> anyhow::Resul
 /// This process's command line, arguments quoted where a shell needs it.
 fn command_line() -> String {
     let mut words = vec!["pevsize".to_string()];
-    words.extend(std::env::args().skip(1).map(|arg| {
-        shlex::try_quote(&arg).map_or_else(|_| format!("{arg:?}"), |q| q.into_owned())
-    }));
+    words.extend(
+        std::env::args().skip(1).map(|arg| {
+            shlex::try_quote(&arg).map_or_else(|_| format!("{arg:?}"), |q| q.into_owned())
+        }),
+    );
     words.join(" ")
 }
 

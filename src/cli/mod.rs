@@ -5,6 +5,8 @@
 mod cycles;
 mod map;
 mod output;
+mod plot;
+mod report;
 mod simulate;
 mod slurm;
 mod sweep;
@@ -43,6 +45,10 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// Write (and submit) a sweep as a Slurm job array plus a dependent merge.
     Slurm(slurm::SlurmArgs),
+    /// Figures as SVG: a sweep's front, an efficiency map, the tractive-force diagram, a trace.
+    Plot(plot::PlotArgs),
+    /// One self-contained HTML page of a sweep's output folder.
+    Report(report::ReportArgs),
 }
 
 /// Runs the CLI and maps the outcome to an exit code.
@@ -59,6 +65,8 @@ pub fn main() -> ExitCode {
         Command::Sweep(a) => sweep::run(&a),
         Command::Merge(a) => sweep::merge(&a),
         Command::Slurm(a) => slurm::run(&a),
+        Command::Plot(a) => plot::run(&a),
+        Command::Report(a) => report::run(&a),
     }
     .and_then(|text| write_stdout(&text));
     match result {

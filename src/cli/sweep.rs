@@ -174,12 +174,38 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
         })
     };
     std::panic::set_hook(hook);
-    let outcome = outcome?;
+    let mut outcome = outcome?;
     if let Some(bar) = &progress.bar {
         bar.finish_and_clear();
     }
-    write_outputs(&out, &header, &outcome)?;
-    Ok(summary_line(&outcome.summary, &out))
+    finish(&out, &header, &mut outcome)
+}
+
+/// Records the command line, writes the outputs, warns about a front at
+/// an axis's bound and returns the summary line.
+fn finish(out: &Path, header: &[String], outcome: &mut Outcome) -> anyhow::Result<String> {
+    outcome.summary.command = Some(command_line());
+    write_outputs(out, header, outcome)?;
+    for warning in outcome
+        .summary
+        .front_at_bounds
+        .iter()
+        .filter_map(|b| b.warning())
+    {
+        eprintln!("pevsize: warning: {warning}");
+    }
+    Ok(summary_line(&outcome.summary, out))
+}
+
+/// This process's command line, arguments quoted where a shell needs it.
+fn command_line() -> String {
+    let mut words = vec!["pevsize".to_string()];
+    words.extend(
+        std::env::args().skip(1).map(|arg| {
+            shlex::try_quote(&arg).map_or_else(|_| format!("{arg:?}"), |q| q.into_owned())
+        }),
+    );
+    words.join(" ")
 }
 
 /// `sweep-out/<stem>/` in the vehicle file's folder.
@@ -308,9 +334,8 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<String> {
     let (front, summary) = output::merge(parts)?;
     let header = header.unwrap_or_default();
     prepare_out(&args.out)?;
-    let outcome = Outcome { front, summary };
-    write_outputs(&args.out, &header, &outcome)?;
-    let mut text = summary_line(&outcome.summary, &args.out);
+    let mut outcome = Outcome { front, summary };
+    let mut text = finish(&args.out, &header, &mut outcome)?;
     for dir in unfinished {
         text.push_str(&format!(
             "ignored {dir}: no {SUMMARY} (an unfinished run)\n"
@@ -412,7 +437,8 @@ fn rerun_hint(coverage: &Coverage, dirs: &[PathBuf]) -> String {
     }
 }
 
-fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
+/// The header and front of a sweep output folder, with its summary.
+pub(super) fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
     let text = std::fs::read_to_string(dir.join(SUMMARY))
         .with_context(|| format!("cannot read {SUMMARY}"))?;
     let summary: Summary =

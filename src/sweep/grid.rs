@@ -16,11 +16,16 @@
 //! ⌊d / s_j⌋ mod n_j on axis j, where s_j is the product of the lengths of
 //! the axes after j. Shard K of N is the contiguous range
 //! ⌊K·M/N⌋..⌊(K+1)·M/N⌋ of the M designs.
+//!
+//! `limit = "lower" | "upper" | "both"` declares an axis's bound a limit of
+//! the design space rather than a choice of the grid (see [`super::bounds`]);
+//! it does not change the designs or the grid hash.
 
 use std::ops::Range;
 
 use serde::Deserialize;
 
+use super::bounds::Limit;
 use crate::error::{short, Error, Result};
 
 /// Most values one range axis may have.
@@ -38,6 +43,8 @@ pub(super) struct AxisSpec {
     from: Option<toml::Value>,
     to: Option<toml::Value>,
     step: Option<toml::Value>,
+    /// Bounds that are limits of the design space (no edge warning).
+    limit: Option<Limit>,
 }
 
 /// The values of one axis.
@@ -56,6 +63,8 @@ pub struct Axis {
     pub path: String,
     /// The values, in the order enumerated.
     pub values: AxisValues,
+    /// Bounds declared limits of the design space (`limit = "lower"`).
+    pub limit: Option<Limit>,
 }
 
 impl Axis {
@@ -100,6 +109,7 @@ struct Planned {
     field: String,
     path: String,
     values: Plan,
+    limit: Option<Limit>,
 }
 
 enum Plan {
@@ -135,6 +145,7 @@ impl Planned {
             field,
             path: spec.path.clone(),
             values,
+            limit: spec.limit,
         };
         if planned.len() == 0 {
             return Err(Error::invalid(planned.field, "the axis has no values"));
@@ -170,6 +181,7 @@ impl Planned {
         Ok(Axis {
             path: self.path,
             values,
+            limit: self.limit,
         })
     }
 }

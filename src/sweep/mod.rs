@@ -19,7 +19,8 @@
 //!
 //! [`problem`] is the design problem, [`grid`] parses the axes and numbers
 //! the designs, [`pareto`] filters fronts, [`run`] is the grid solver (a
-//! shard in parallel), [`output`] formats, parses and merges the rows and
+//! shard in parallel), [`bounds`] counts the front designs at each axis's
+//! bounds (edge warnings), [`output`] formats, parses and merges the rows and
 //! [`shards`] finds a Slurm task's shard and checks that a merge has every
 //! shard.
 //!
@@ -31,6 +32,7 @@
 //! println!("{} designs on the front", outcome.front.len());
 //! ```
 
+pub mod bounds;
 pub mod grid;
 pub mod output;
 pub mod pareto;
@@ -50,6 +52,7 @@ use crate::config::{self, vehicle::CheckSpec};
 use crate::error::{Error, Result};
 use crate::vehicle::Vehicle;
 
+pub use bounds::{AxisBounds, Limit};
 pub use grid::{Axis, AxisValues, Grid, Shard};
 pub use output::{DesignRow, FailureCount, FrontKind, Summary};
 pub use problem::{DesignProblem, DesignSpace, Evaluation, FileDesignSpace, Goals};

@@ -250,4 +250,11 @@ impl Engine for EngineModel {
             EngineModel::Willans(e) => e.peaks(),
         }
     }
+
+    #[inline(always)]
+    fn max_torque_nm(&self, speed_radps: f64) -> f64 {
+        match self {
+            EngineModel::Willans(e) => e.max_torque_nm(speed_radps),
+        }
+    }
 }

@@ -215,12 +215,38 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         } else {
             lock
         };
+        // Outside idle..redline the engine has no full-load torque: skip the
+        // model (exactly what evaluating it would give).
+        if !(speed >= self.engine.idle_speed_radps() && speed <= self.engine.max_speed_radps()) {
+            return None;
+        }
         let point = self.engine.at_speed(speed);
         (point.max_torque_nm() > 0.0).then(|| FullLoad {
             lock,
             point,
             clutch_nm: point.max_torque_nm() - self.accessory_w / speed,
         })
+    }
+
+    /// Full-load tractive force in `gear` at road speed `speed_mps`, N: the
+    /// engine's full-load torque after the accessory load through the
+    /// gearbox (first gear slipping at ω_launch below it), 0 outside
+    /// idle..redline.
+    #[inline(always)]
+    fn full_load_force_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> f64 {
+        let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+        let speed = if gear == 0 {
+            lock.max(self.launch_speed_radps)
+        } else {
+            lock
+        };
+        let max_torque_nm = self.engine.max_torque_nm(speed);
+        if max_torque_nm > 0.0 {
+            let clutch_nm = max_torque_nm - self.accessory_w / speed;
+            self.gearbox.wheel_force_n(gear, clutch_nm, r_w)
+        } else {
+            0.0
+        }
     }
 
     /// Full load in the gear with the most full-load wheel power (trace miss).
@@ -494,15 +520,22 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// with `lowest` shift, the report's gear. First gear slips at ω_launch
     /// while its lock-up speed is below it.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        let force_in = |gear: usize| {
-            self.max_tractive_force_in_gear_n(gear, speed_mps, r_w)
-                .unwrap_or(0.0)
-        };
         match self.control.shift {
-            Shift::Economy => (0..self.gearbox.gear_count())
-                .map(force_in)
-                .fold(0.0, f64::max),
-            Shift::Lowest => force_in(self.report_gear(speed_mps, r_w)),
+            Shift::Economy => {
+                // No gear beats its peak-torque force: skip a gear whose bound
+                // is no better than the best so far (the same maximum).
+                let bound_nm = self.engine.peaks().torque_nm * (1.0 + 1e-9);
+                let mut best = 0.0;
+                for gear in 0..self.gearbox.gear_count() {
+                    if self.gearbox.wheel_force_n(gear, bound_nm, r_w) > best {
+                        best = f64::max(best, self.full_load_force_n(gear, speed_mps, r_w));
+                    }
+                }
+                best
+            }
+            Shift::Lowest => {
+                self.full_load_force_n(self.report_gear(speed_mps, r_w), speed_mps, r_w)
+            }
         }
     }
 
@@ -512,9 +545,6 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     }
 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
-        (gear < self.gearbox.gear_count()).then(|| {
-            self.full_load(gear, speed_mps, r_w)
-                .map_or(0.0, |f| self.gearbox.wheel_force_n(gear, f.clutch_nm, r_w))
-        })
+        (gear < self.gearbox.gear_count()).then(|| self.full_load_force_n(gear, speed_mps, r_w))
     }
 }

@@ -138,8 +138,11 @@ pub fn acceleration_run(
 /// Highest speed with tractive force ≥ road load on the flat, m/s (to 1e-6 m/s).
 pub fn top_speed_mps(traction: &impl Traction, road: &impl RoadLoad, mass_kg: f64) -> f64 {
     /// Scan step below the speed limit, m/s (coarser only for limits beyond
-    /// `MAX_SCAN_STEPS` of it, so the scan is bounded).
-    const SCAN_STEP_MPS: f64 = 0.05;
+    /// `MAX_SCAN_STEPS` of it, so the scan is bounded); the bracket found is
+    /// then bisected. A stretch where the envelope beats the road load
+    /// shorter than this below a higher stretch that does not would be
+    /// missed: gear and machine-limit steps are wider.
+    const SCAN_STEP_MPS: f64 = 0.25;
     const MAX_SCAN_STEPS: f64 = 20_000.0;
     /// Bisection steps: halving any double bracket to 1e-7 m/s takes fewer.
     const MAX_BISECTIONS: usize = 1100;

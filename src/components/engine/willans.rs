@@ -182,6 +182,20 @@ impl Engine for WillansEngine {
         }
     }
 
+    /// The full-load torque alone (the performance tests' hot path), the
+    /// same expression as [`Engine::at_speed`]'s.
+    #[inline(always)]
+    fn max_torque_nm(&self, speed_radps: f64) -> f64 {
+        if !(speed_radps >= self.idle_speed_radps && speed_radps <= self.max_speed_radps) {
+            return 0.0;
+        }
+        let c = self.mean_piston_speed_mps(speed_radps);
+        let (e, p_loss) = (self.e.eval(c), self.p_loss_pa.eval(c));
+        ((e * self.pma_max_pa - p_loss) * self.torque_nm_per_pa)
+            .min(self.torque_cap_nm)
+            .max(0.0)
+    }
+
     fn idle_speed_radps(&self) -> f64 {
         self.idle_speed_radps
     }

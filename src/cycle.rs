@@ -1,18 +1,22 @@
-//! Drive cycles (MODEL.md §1): sampled speed traces, the embedded EPA
-//! schedules, the EcoCAR 4-cycle sub-cycles and their weights, a reader for
-//! user cycle files and resampling to a finer step.
+//! Drive cycles (MODEL.md §1): sampled speed traces, the embedded standard
+//! schedules (EPA UDDS, HWFET, US06; WLTC class 3b; NEDC) with their
+//! sub-cycles (the EcoCAR 4-cycle and its weights, the FTP-75, the WLTC and
+//! NEDC phases), a reader for user cycle files and resampling to a finer
+//! step. Provenance of the data: `cycles/README.md`.
 //!
 //! File format: CSV with a header row; columns `time_s` and one of
 //! `speed_mps`, `speed_kph`, `speed_mph`, and optionally `grade` (rise/run).
 //! Lines starting with `#` are comments.
 
-use std::fmt;
+mod standard;
+
 use std::path::Path;
 use std::str::FromStr;
-use std::sync::OnceLock;
 
 use crate::error::{Error, Result};
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
+
+pub use standard::{CyclePhase, StandardCycle, FOUR_CYCLE, NEDC_PHASES, WLTC3B_PHASES};
 
 /// Highest plausible cycle speed, m/s (540 km/h): anything faster is a unit slip.
 pub const MAX_SPEED_MPS: f64 = 150.0;
@@ -358,104 +362,6 @@ fn csv_error(e: csv::Error) -> Error {
     Error::Line { line, message }
 }
 
-/// The cycles that ship with pevsize (EPA schedules and EcoCAR sub-cycles).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum StandardCycle {
-    /// Full UDDS (1370 samples).
-    Udds,
-    /// Full HWFET (766 samples).
-    Hwfet,
-    /// Full US06 (601 samples).
-    Us06,
-    /// UDDS samples 1..=505 (EcoCAR city part).
-    Udds505,
-    /// US06 samples 0..=131 then 497..=600.
-    Us06City,
-    /// US06 samples 132..=496.
-    Us06Highway,
-}
-
-/// The EcoCAR 4-cycle: sub-cycles and their weights on per-distance quantities.
-pub const FOUR_CYCLE: [(StandardCycle, f64); 4] = [
-    (StandardCycle::Udds505, 0.29),
-    (StandardCycle::Hwfet, 0.12),
-    (StandardCycle::Us06City, 0.14),
-    (StandardCycle::Us06Highway, 0.45),
-];
-
-const UDDS_CSV: &str = include_str!("../cycles/udds.csv");
-const HWFET_CSV: &str = include_str!("../cycles/hwfet.csv");
-const US06_CSV: &str = include_str!("../cycles/us06.csv");
-
-impl StandardCycle {
-    /// Every standard cycle: the four sub-cycles first, then the full schedules.
-    pub const ALL: [StandardCycle; 6] = [
-        StandardCycle::Udds505,
-        StandardCycle::Hwfet,
-        StandardCycle::Us06City,
-        StandardCycle::Us06Highway,
-        StandardCycle::Udds,
-        StandardCycle::Us06,
-    ];
-
-    /// The name used in files, on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            StandardCycle::Udds => "udds",
-            StandardCycle::Hwfet => "hwfet",
-            StandardCycle::Us06 => "us06",
-            StandardCycle::Udds505 => "udds505",
-            StandardCycle::Us06City => "us06_city",
-            StandardCycle::Us06Highway => "us06_highway",
-        }
-    }
-
-    /// The cycle's samples (parsed once from the data embedded in the binary).
-    pub fn cycle(self) -> DriveCycle {
-        static PARSED: [OnceLock<DriveCycle>; 6] = [const { OnceLock::new() }; 6];
-        PARSED[self as usize].get_or_init(|| self.build()).clone()
-    }
-
-    fn build(self) -> DriveCycle {
-        let parse = |name: &str, text: &str| {
-            DriveCycle::from_csv_str(name, text).expect("embedded cycle data is valid")
-        };
-        let built = match self {
-            StandardCycle::Udds => Ok(parse("udds", UDDS_CSV)),
-            StandardCycle::Hwfet => Ok(parse("hwfet", HWFET_CSV)),
-            StandardCycle::Us06 => Ok(parse("us06", US06_CSV)),
-            StandardCycle::Udds505 => {
-                DriveCycle::splice(self.name(), &[(&parse("udds", UDDS_CSV), 1, 505)])
-            }
-            StandardCycle::Us06City => {
-                let us06 = parse("us06", US06_CSV);
-                DriveCycle::splice(self.name(), &[(&us06, 0, 131), (&us06, 497, 600)])
-            }
-            StandardCycle::Us06Highway => {
-                DriveCycle::splice(self.name(), &[(&parse("us06", US06_CSV), 132, 496)])
-            }
-        };
-        built.expect("embedded sub-cycle bounds are valid")
-    }
-}
-
-impl fmt::Display for StandardCycle {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for StandardCycle {
-    type Err = Error;
-
-    fn from_str(name: &str) -> Result<Self> {
-        StandardCycle::ALL
-            .into_iter()
-            .find(|c| c.name() == name)
-            .ok_or_else(|| Error::UnknownCycle(name.to_string()))
-    }
-}
-
 /// A standard cycle by name, or else a cycle file at that path.
 pub fn load_cycle(name_or_path: &str) -> Result<DriveCycle> {
     match name_or_path.parse::<StandardCycle>() {
@@ -474,47 +380,6 @@ pub fn load_cycle(name_or_path: &str) -> Result<DriveCycle> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn standard_cycles_have_the_documented_sample_counts() {
-        let counts = [
-            (StandardCycle::Udds, 1370),
-            (StandardCycle::Hwfet, 766),
-            (StandardCycle::Us06, 601),
-            (StandardCycle::Udds505, 505),
-            (StandardCycle::Us06City, 236),
-            (StandardCycle::Us06Highway, 365),
-        ];
-        for (cycle, n) in counts {
-            let c = cycle.cycle();
-            assert_eq!(c.len(), n, "{cycle}");
-            assert_eq!(c.time_s()[0], 0.0, "{cycle} starts at 0");
-            assert_eq!(c.duration_s(), (n - 1) as f64, "{cycle} is re-timed at 1 s");
-        }
-    }
-
-    #[test]
-    fn four_cycle_weights_sum_to_one_and_match_city_highway_split() {
-        let total: f64 = FOUR_CYCLE.iter().map(|(_, w)| w).sum();
-        assert!((total - 1.0).abs() < 1e-12);
-        let city = 0.43;
-        let highway = 0.57;
-        let expected = [city * 0.67, highway * 0.22, city * 0.33, highway * 0.78];
-        for ((_, w), e) in FOUR_CYCLE.iter().zip(expected) {
-            // The report rounds the products to two decimals and moves 0.005
-            // from hwfet to us06_highway so that they sum to one.
-            assert!((w - e).abs() < 0.006, "{w} vs {e}");
-        }
-    }
-
-    #[test]
-    fn us06_city_joins_both_ends_of_us06() {
-        let us06 = StandardCycle::Us06.cycle();
-        let city = StandardCycle::Us06City.cycle();
-        assert_eq!(city.speed_mps()[131], us06.speed_mps()[131]);
-        assert_eq!(city.speed_mps()[132], us06.speed_mps()[497]);
-        assert_eq!(city.time_s()[132], 132.0);
-    }
 
     #[test]
     fn reads_kph_and_mph_headers() {

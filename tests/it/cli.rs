@@ -17,7 +17,16 @@ fn cycles_json_lists_the_sub_cycles_and_full_cycles() {
             "us06_city",
             "us06_highway",
             "udds",
-            "us06"
+            "us06",
+            "ftp75",
+            "wltc3b",
+            "wltc3b_low",
+            "wltc3b_medium",
+            "wltc3b_high",
+            "wltc3b_extra_high",
+            "nedc",
+            "nedc_ece",
+            "nedc_eudc"
         ]
     );
     assert_rel(

@@ -14,8 +14,10 @@ pub const MPS_PER_KPH: f64 = 1.0 / 3.6;
 pub const M_PER_MILE: f64 = 1609.344;
 /// Litres in one US gallon (exact).
 pub const L_PER_US_GALLON: f64 = 3.785411784;
-/// Energy of one gallon of gasoline equivalent, kWh (EPA MPGe convention).
-pub const KWH_PER_GGE: f64 = 33.7;
+/// Electricity counted as one gallon of gasoline in the EPA's MPGe, kWh
+/// (33.705 kWh per gallon, the EPA fuel-economy label's convention; often
+/// rounded to 33.7).
+pub const KWH_PER_GGE: f64 = 33.705;
 /// Joules in one watt-hour.
 pub const J_PER_WH: f64 = 3600.0;
 /// Joules in one kilowatt-hour.

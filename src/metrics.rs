@@ -5,8 +5,15 @@
 //! Vehicle-level metrics ([`METRICS`]) are the procedure's weighted figures
 //! and the performance results. Per-cycle metrics ([`CYCLE_METRICS`]) exist
 //! for every cycle of the procedure and are named `<quantity>_<cycle>_<unit>`
-//! (`electric_range_udds505_km`, `mpg_hwfet`). A new metric is one more
-//! entry in a list.
+//! (`electric_range_udds505_km`, `mpg_hwfet`). Label metrics
+//! ([`LABEL_METRICS`]) exist for every column of a procedure's label and are
+//! named `<quantity>_<column>_<unit>` (`mpg_unadjusted_city`,
+//! `co2_low_g_per_km`); the EcoCAR procedure has none. A new metric is one
+//! more entry in a list.
+
+mod labels;
+
+pub use labels::{LabelMetric, LABEL_METRICS};
 
 use crate::error::Result;
 use crate::powertrain::Powertrain;
@@ -49,6 +56,8 @@ pub enum Needs {
     Engine,
     /// A pack and no engine (a battery-electric vehicle).
     Battery,
+    /// A pack (a battery-electric vehicle or a hybrid).
+    Pack,
     /// A hybrid (UF-weighted figures).
     Hybrid,
 }
@@ -60,6 +69,7 @@ impl Needs {
             Needs::Always => true,
             Needs::Engine => caps.fuel && !caps.battery,
             Needs::Battery => caps.battery && !caps.fuel,
+            Needs::Pack => caps.battery,
             Needs::Hybrid => caps.hybrid,
         }
     }
@@ -94,11 +104,16 @@ pub struct CycleMetric {
 impl CycleMetric {
     /// The metric's name on `cycle`.
     pub fn name_on(&self, cycle: &str) -> String {
-        if self.unit.is_empty() {
-            format!("{}_{cycle}", self.stem)
-        } else {
-            format!("{}_{cycle}_{}", self.stem, self.unit)
-        }
+        name_on(self.stem, cycle, self.unit)
+    }
+}
+
+/// `<stem>_<on>_<unit>`, or `<stem>_<on>` without a unit.
+fn name_on(stem: &str, on: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        format!("{stem}_{on}")
+    } else {
+        format!("{stem}_{on}_{unit}")
     }
 }
 
@@ -333,6 +348,7 @@ pub struct MetricRef {
 enum Source {
     Vehicle(usize),
     Cycle { metric: usize, cycle: usize },
+    Label { metric: usize, column: usize },
 }
 
 impl MetricRef {
@@ -344,6 +360,7 @@ impl MetricRef {
                 .cycles
                 .get(cycle)
                 .and_then(|(_, c)| (CYCLE_METRICS[metric].value)(c)),
+            Source::Label { metric, column } => labels::value(metric, column, report),
         }
     }
 }
@@ -363,7 +380,8 @@ fn cycle_metric(metric: usize, cycle: usize, name: &str) -> MetricRef {
 }
 
 /// Every metric a vehicle with `caps` has under `procedure`: the
-/// vehicle-level ones, then the per-cycle ones cycle by cycle.
+/// vehicle-level ones, the per-cycle ones cycle by cycle, then the label
+/// ones column by column.
 pub fn available(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
     let mut all: Vec<MetricRef> = (0..METRICS.len())
         .filter(|&i| METRICS[i].needs.met_by(caps))
@@ -376,12 +394,13 @@ pub fn available(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
                 .map(|m| cycle_metric(m, c, cycle.cycle.name())),
         );
     }
+    all.extend(labels::metrics(caps, procedure));
     all
 }
 
 /// The default CSV columns of a sweep: the vehicle-level metrics with, for
 /// a hybrid, the electric and charge-depleting range on the procedure's
-/// range cycle after `cs_mpg`.
+/// range cycle after `cs_mpg`, then the procedure's label metrics.
 pub fn columns(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
     let range_cycle = procedure
         .cycles
@@ -401,6 +420,7 @@ pub fn columns(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
             }
         }
     }
+    out.extend(labels::metrics(caps, procedure));
     out
 }
 
@@ -473,6 +493,41 @@ mod tests {
                 CYCLE_METRICS[..i].iter().all(|o| o.name_on("c") != name),
                 "{name}"
             );
+        }
+    }
+
+    pub(super) const KINDS: [Capabilities; 3] = [
+        Capabilities {
+            fuel: true,
+            battery: false,
+            hybrid: false,
+        },
+        Capabilities {
+            fuel: false,
+            battery: true,
+            hybrid: false,
+        },
+        Capabilities {
+            fuel: true,
+            battery: true,
+            hybrid: true,
+        },
+    ];
+
+    pub(super) fn names(metrics: Vec<MetricRef>) -> Vec<String> {
+        metrics.into_iter().map(|m| m.name).collect()
+    }
+
+    #[test]
+    fn every_preset_gives_every_kind_unique_metric_names() {
+        for preset in crate::procedure::PRESETS {
+            let procedure = Procedure::preset(preset).unwrap();
+            for caps in KINDS {
+                let all = names(available(caps, &procedure));
+                for (i, name) in all.iter().enumerate() {
+                    assert!(!all[..i].contains(name), "{preset} {caps:?}: {name} twice");
+                }
+            }
         }
     }
 

@@ -200,7 +200,7 @@ impl HybridSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProcedureSpec {
-    /// A named procedure (`ecocar`).
+    /// A named procedure (`ecocar`, `epa_combined`, `wltp`, `nedc`).
     pub preset: Option<String>,
     /// Cycles (standard names or CSV files relative to the vehicle file)
     /// with weights on per-distance results.
@@ -227,12 +227,7 @@ impl ProcedureSpec {
                 "give either `preset` or `cycles`, not both",
             )),
             (Some(preset), None) => {
-                let mut procedure = Procedure::preset(preset)?;
-                if let Some(range) = &self.range_cycle {
-                    procedure = Procedure::custom(procedure.cycles, Some(range.clone()))?;
-                    procedure.name = preset.clone();
-                }
-                Ok(procedure)
+                Procedure::preset(preset)?.with_range_cycle(self.range_cycle.clone())
             }
             (None, Some(cycles)) => {
                 let cycles = cycles
@@ -242,10 +237,7 @@ impl ProcedureSpec {
                         let cycle = load_cycle(&c.cycle).map_err(|e| {
                             Error::invalid(format!("procedure.cycles[{i}].cycle"), e.to_string())
                         })?;
-                        Ok(ProcedureCycle {
-                            cycle: cycle.into(),
-                            weight: c.weight,
-                        })
+                        Ok(ProcedureCycle::new(cycle, c.weight))
                     })
                     .collect::<Result<_>>()?;
                 Procedure::custom(cycles, self.range_cycle.clone())

@@ -22,6 +22,8 @@ pub struct StepRecord<'a> {
     pub force_n: f64,
     /// How it was served.
     pub outcome: &'a StepOutcome,
+    /// The pass's sums up to and including this step (for phase results).
+    pub totals: &'a CycleTotals,
 }
 
 /// Runs `server` over `forces` as `pass` says, calling `observe` on every
@@ -62,6 +64,7 @@ pub fn run_steps(
             kind,
             force_n,
             outcome: &outcome,
+            totals: &totals,
         });
         if share.is_some() {
             if let Stop::AtSoc(stop) = pass.stop {

@@ -15,7 +15,9 @@ use crate::powertrain::{Control, Pass, Powertrain, Stop, Storage, TraceMisses};
 use crate::procedure::{weighted_range, weighted_sum, PreparedCycle};
 use crate::requirement::RequirementCheck;
 use crate::sim::hybrid::{self, HybridCycleReport, UfInputs};
+use crate::sim::label::{self, LabelReport};
 use crate::sim::performance::{self, Performance};
+use crate::sim::phases::{PhaseEnergy, PhaseReport, PhaseSplit};
 use crate::sim::range;
 use crate::sim::wheels::WheelSums;
 use crate::units::{mpg_from_l_per_100km, wh_per_km};
@@ -55,6 +57,13 @@ pub struct CycleReport {
     pub trace_miss_energy_pct: f64,
     /// Whether no step needed a machine beyond its speed limit.
     pub drivable: bool,
+    /// The procedure's phases of this cycle, from this run (a hybrid's
+    /// balanced CS result has none).
+    #[serde(
+        skip_serializing_if = "Vec::is_empty",
+        serialize_with = "crate::report::named_map"
+    )]
+    pub phases: Vec<(String, PhaseReport)>,
 }
 
 /// Fuel results of one cycle.
@@ -175,6 +184,10 @@ pub struct VehicleReport {
     pub cycles: Vec<(String, CycleReport)>,
     /// Weighted figures (only when the cycles are the 4-cycle).
     pub weighted: Option<WeightedReport>,
+    /// The procedure's label figures (a standard procedure other than
+    /// EcoCAR, evaluated over its own cycles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<LabelReport>,
     /// Requirement checks (only with the 4-cycle).
     #[serde(serialize_with = "crate::report::named_map_opt")]
     pub requirements: Option<Vec<(String, RequirementCheck)>>,
@@ -208,6 +221,23 @@ pub fn evaluate_on<P: Powertrain>(
         .collect();
     let weighted = (!reports.is_empty() && cycles.iter().all(|c| c.weight > 0.0))
         .then(|| weighted_report(cycles, &reports));
+    let procedure = &vehicle.procedure;
+    let label = procedure
+        .label
+        .as_ref()
+        .filter(|_| procedure.is_prepared_as(cycles))
+        .map(|l| {
+            let charger_efficiency = powertrain.storage().map_or(1.0, |s| s.charger_efficiency);
+            let (fuel, name) = (&vehicle.fuel, procedure.name.as_str());
+            label::report(
+                l,
+                name,
+                &reports,
+                weighted.as_ref(),
+                fuel,
+                charger_efficiency,
+            )
+        });
     Ok(VehicleReport {
         vehicle: vehicle.name.clone(),
         scheme: vehicle.simulation.scheme,
@@ -215,6 +245,7 @@ pub fn evaluate_on<P: Powertrain>(
         performance,
         cycles: reports,
         weighted,
+        label,
         requirements: None,
         warnings: vehicle.warnings(),
     })
@@ -232,12 +263,13 @@ pub fn performance<P: Powertrain>(vehicle: &Vehicle<P>, powertrain: &P) -> Perfo
 
 fn cycle_report<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, cycle: &PreparedCycle) -> CycleReport {
     let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
+    let mut phases = PhaseSplit::new(&cycle.phases);
     let mut report = if pt.hybrid().is_some() {
         hybrid_cycle(vehicle, pt, &forces)
     } else if pt.storage().is_some() {
-        electric_cycle(vehicle, pt, &forces)
+        electric_cycle(vehicle, pt, &forces, &mut phases)
     } else {
-        conventional_cycle(vehicle, pt, &forces)
+        conventional_cycle(vehicle, pt, &forces, &mut phases)
     };
     let demand_j = WheelSums::of_cycle(&forces, vehicle.test_mass_kg()).propulsion_j;
     if demand_j > 0.0 {
@@ -268,8 +300,9 @@ fn conventional_cycle<P: Powertrain>(
     vehicle: &Vehicle<P>,
     pt: &P,
     forces: &CycleForces,
+    phases: &mut PhaseSplit<'_>,
 ) -> CycleReport {
-    let t = pt.run_pass(forces, &default_pass(vehicle, pt), |_| {});
+    let t = pt.run_pass(forces, &default_pass(vehicle, pt), |r| phases.observe(r));
     let distance_m = forces.kinematics().distance_m();
     let fuel = vehicle.fuel.use_over(t.fuel_j, distance_m);
     let propulsion_s: f64 = t.gear_time_s.iter().sum();
@@ -291,6 +324,7 @@ fn conventional_cycle<P: Powertrain>(
                 .collect(),
             shaft_wh_per_km: wh_per_km(t.shaft_j, distance_m),
         }),
+        phases: phases.reports(PhaseEnergy::Fuel(&vehicle.fuel)),
         ..CycleReport::empty(distance_m).with_misses(&t.misses, true)
     }
 }
@@ -299,6 +333,7 @@ fn electric_cycle<P: Powertrain>(
     vehicle: &Vehicle<P>,
     pt: &P,
     forces: &CycleForces,
+    phases: &mut PhaseSplit<'_>,
 ) -> CycleReport {
     let storage = pt.storage().unwrap_or(Storage {
         window: SocWindow { min: 0.0, max: 1.0 },
@@ -306,7 +341,7 @@ fn electric_cycle<P: Powertrain>(
         nominal_energy_j: 0.0,
     });
     let pass = default_pass(vehicle, pt);
-    let t = pt.run_pass(forces, &pass, |_| {});
+    let t = pt.run_pass(forces, &pass, |r| phases.observe(r));
     let distance_m = forces.kinematics().distance_m();
     let dc = wh_per_km(t.chemical_j, distance_m);
     let ac = dc / storage.charger_efficiency;
@@ -321,6 +356,10 @@ fn electric_cycle<P: Powertrain>(
             soc_end: t.soc_end,
             over_speed_steps: t.over_speed_steps,
             battery_limited_steps: t.battery_limited_steps,
+        }),
+        phases: phases.reports(PhaseEnergy::Electric {
+            charger_efficiency: storage.charger_efficiency,
+            grid_ghg_g_per_kwh: vehicle.grid_ghg_g_per_kwh,
         }),
         ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0)
     }
@@ -373,6 +412,7 @@ impl CycleReport {
             trace_miss_max_deficit_kw: 0.0,
             trace_miss_energy_pct: 0.0,
             drivable: true,
+            phases: Vec::new(),
         }
     }
 

@@ -1,13 +1,15 @@
 //! Simulation: free functions over a [`crate::Vehicle`] and its
 //! [`crate::powertrain::Powertrain`] — the glider's "at the wheels"
 //! analysis, whole-vehicle evaluation over a procedure, the hybrid CD/CS
-//! procedure, the BEV range test, wide-open-throttle performance, per-step
-//! traces and machine maps.
+//! procedure, the BEV range test, phase results and label figures,
+//! wide-open-throttle performance, per-step traces and machine maps.
 
 pub mod evaluate;
 pub mod hybrid;
+pub mod label;
 pub mod map;
 pub mod performance;
+pub mod phases;
 pub mod range;
 pub mod trace;
 pub mod wheels;

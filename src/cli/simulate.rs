@@ -1,5 +1,6 @@
 //! `pevsize simulate`: mass breakdown, performance, per-cycle and weighted
-//! energy and requirements of one vehicle; optionally a per-step trace.
+//! energy, the procedure's label figures and requirements of one vehicle;
+//! optionally a per-step trace.
 
 use std::path::{Path, PathBuf};
 
@@ -8,8 +9,9 @@ use anyhow::Context;
 use super::output::{csv_text, fixed, json_text, text_table, Format};
 use pevsize::cycle::load_cycle;
 use pevsize::powertrain::control::Strategy;
-use pevsize::procedure::PreparedCycle;
+use pevsize::procedure::{PreparedCycle, Procedure, PRESETS};
 use pevsize::sim::evaluate::VehicleReport;
+use pevsize::sim::label::LabelReport;
 use pevsize::Vehicle;
 
 /// Arguments of `pevsize simulate`.
@@ -17,10 +19,16 @@ use pevsize::Vehicle;
 pub struct SimulateArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
-    /// Simulate this cycle (standard name or CSV file) instead of the 4-cycle.
+    /// Simulate this cycle (standard name or CSV file) instead of the
+    /// vehicle's test procedure.
     #[arg(long)]
     cycle: Option<String>,
-    /// Write the per-step trace of the cycle (--cycle, default udds505) here.
+    /// Run this test procedure (ecocar, epa_combined, wltp, nedc) instead of
+    /// the vehicle file's `[procedure]`.
+    #[arg(long, value_name = "NAME", conflicts_with = "cycle")]
+    procedure: Option<String>,
+    /// Write the per-step trace of the cycle (--cycle, default the
+    /// procedure's first) here.
     #[arg(long, value_name = "OUT.csv")]
     trace: Option<PathBuf>,
     /// Charge-sustaining strategy of a hybrid; overrides `[hybrid] strategy`.
@@ -34,6 +42,16 @@ pub struct SimulateArgs {
 fn parse_strategy(text: &str) -> Result<Strategy, String> {
     text.parse()
         .map_err(|_| format!("expected ecms or thermostat, got `{text}`"))
+}
+
+/// The preset `name` of a `--procedure` option.
+pub(super) fn preset(name: &str) -> anyhow::Result<Procedure> {
+    Procedure::preset(name).map_err(|_| {
+        anyhow::anyhow!(
+            "--procedure: unknown preset `{name}` (presets: {})",
+            PRESETS.join(", ")
+        )
+    })
 }
 
 /// Runs the simulation and renders it.
@@ -50,6 +68,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
             );
         }
     }
+    if let Some(name) = &args.procedure {
+        vehicle.procedure = preset(name)?;
+    }
     let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
     let single = match &args.cycle {
         Some(name) => Some(PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?),
@@ -63,7 +84,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
     if let Some(path) = &args.trace {
         let cycle = match single {
             Some(cycle) => cycle,
-            None => PreparedCycle::standard(pevsize::StandardCycle::Udds505, scheme, dt_s)?,
+            None => {
+                let first = vehicle.procedure.cycles.first().context("no cycle")?;
+                PreparedCycle::new(&first.cycle, first.weight, scheme, dt_s)?
+            }
         };
         write_trace(&vehicle, &cycle, path)?;
     }
@@ -156,6 +180,10 @@ fn table(report: &VehicleReport) -> String {
     text.push_str(&text_table(&["performance", ""], &perf_rows));
     text.push('\n');
     text.push_str(&cycle_table(report));
+    if let Some(label) = &report.label {
+        text.push('\n');
+        text.push_str(&label_table(label));
+    }
     if let Some(requirements) = &report.requirements {
         let rows: Vec<Vec<String>> = requirements
             .iter()
@@ -190,8 +218,25 @@ fn cycle_table(report: &VehicleReport) -> String {
     if report.weighted.is_some() {
         columns.push(("weighted", &json["weighted"]));
     }
+    columns_table("cycle", &columns)
+}
+
+/// The label figures, one column per label column.
+fn label_table(label: &LabelReport) -> String {
+    let json = serde_json::to_value(label).unwrap_or_default();
+    let columns: Vec<(&str, &serde_json::Value)> = label
+        .columns
+        .iter()
+        .map(|(name, _)| (name.as_str(), &json["columns"][name]))
+        .filter(|(_, figures)| !figures.is_null())
+        .collect();
+    columns_table(&format!("{} label", label.procedure), &columns)
+}
+
+/// One row per numeric field found in any of the JSON `columns`.
+fn columns_table(title: &str, columns: &[(&str, &serde_json::Value)]) -> String {
     let mut quantities: Vec<&str> = Vec::new();
-    for (_, column) in &columns {
+    for (_, column) in columns {
         for (key, value) in column.as_object().into_iter().flatten() {
             if value.is_number() && !quantities.contains(&key.as_str()) {
                 quantities.push(key);
@@ -210,7 +255,7 @@ fn cycle_table(report: &VehicleReport) -> String {
             row
         })
         .collect();
-    let mut header = vec!["cycle"];
+    let mut header = vec![title];
     header.extend(columns.iter().map(|(n, _)| *n));
     text_table(&header, &rows)
 }

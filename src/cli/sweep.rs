@@ -2,8 +2,8 @@
 //! `pevsize merge` (shard outputs into the front of their union).
 //!
 //! Output folder: `-o DIR`, by default `sweep-out/<file stem>/` in the
-//! vehicle file's folder (`sweep-out/<file stem>.shard-K-of-N/` for a
-//! shard). It receives `front.csv`, `summary.json` and, with `--all`,
+//! vehicle file's folder (`sweep-out/<file stem>.<procedure>/` under
+//! `--procedure`, with `.shard-K-of-N` appended for a shard). It receives `front.csv`, `summary.json` and, with `--all`,
 //! `all.csv`, each written to a temporary file in the same folder and renamed
 //! into place, so that an interrupted run (Ctrl-C) leaves no half-written
 //! file.
@@ -29,6 +29,10 @@ pub struct SweepArgs {
     /// Output folder [default: sweep-out/<file stem>/ next to the vehicle file].
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Evaluate every design under this test procedure (ecocar,
+    /// epa_combined, wltp, nedc) instead of the file's `[procedure]`.
+    #[arg(long, value_name = "NAME")]
+    procedure: Option<String>,
     /// Worker threads [default: one per core].
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -92,12 +96,15 @@ impl Progress {
 
 /// Runs the sweep (or one shard of it) and writes its outputs.
 pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
-    let sweep = Sweep::from_file(&args.vehicle)?;
+    if let Some(name) = &args.procedure {
+        super::simulate::preset(name)?;
+    }
+    let sweep = Sweep::from_file_under(&args.vehicle, args.procedure.as_deref())?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&args.vehicle, shard));
+        .unwrap_or_else(|| default_out(&args.vehicle, args.procedure.as_deref(), shard));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -118,15 +125,16 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     Ok(summary_line(&outcome.summary, &out))
 }
 
-/// `sweep-out/<stem>/` (or `sweep-out/<stem>.shard-K-of-N/`) in the
-/// vehicle file's folder.
-fn default_out(vehicle: &Path, shard: Shard) -> PathBuf {
-    let stem = pevsize::config::file_stem(vehicle);
-    let name = if shard == Shard::WHOLE {
-        stem
-    } else {
-        format!("{stem}.shard-{}-of-{}", shard.index, shard.count)
-    };
+/// `sweep-out/<stem>/` in the vehicle file's folder, `<stem>.<procedure>`
+/// under a `--procedure`, `.shard-K-of-N` appended for a shard.
+fn default_out(vehicle: &Path, procedure: Option<&str>, shard: Shard) -> PathBuf {
+    let mut name = pevsize::config::file_stem(vehicle);
+    if let Some(procedure) = procedure {
+        name = format!("{name}.{procedure}");
+    }
+    if shard != Shard::WHOLE {
+        name = format!("{name}.shard-{}-of-{}", shard.index, shard.count);
+    }
     let dir = vehicle.parent().unwrap_or(Path::new(""));
     dir.join("sweep-out").join(name)
 }

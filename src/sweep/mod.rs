@@ -101,7 +101,19 @@ pub struct Sweep {
 impl Sweep {
     /// Loads a vehicle file (following `extends`) and its `[sweep]` table.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let table = config::load_table(path)?;
+        Self::from_file_under(path, None)
+    }
+
+    /// Loads a vehicle file as [`Sweep::from_file`] does, its `[procedure]`
+    /// replaced by the preset `procedure` when given (which then counts in
+    /// the grid hash).
+    pub fn from_file_under(path: &Path, procedure: Option<&str>) -> Result<Self> {
+        let mut table = config::load_table(path)?;
+        if let Some(preset) = procedure {
+            let mut spec = toml::Table::new();
+            spec.insert("preset".into(), toml::Value::String(preset.into()));
+            table.insert("procedure".into(), toml::Value::Table(spec));
+        }
         Self::from_table(&config::file_stem(path), table)
             .map_err(|e| e.in_file(path.display().to_string()))
     }

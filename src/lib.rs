@@ -13,9 +13,11 @@
 //! * [`powertrain`]: the [`powertrain::Powertrain`] trait, the architectures,
 //!   their energy management, the one cycle runner;
 //! * [`vehicle`], [`procedure`], [`requirement`]: a whole vehicle, its test
-//!   procedure and its requirements;
+//!   procedure (presets: EcoCAR, EPA combined, WLTP, NEDC) and its
+//!   requirements;
 //! * [`sim`]: free functions over a vehicle — evaluation, the hybrid
-//!   procedure, range, performance, traces, maps, the "at the wheels" table;
+//!   procedure, range, phase results and label figures, performance,
+//!   traces, maps, the "at the wheels" table;
 //! * [`metrics`]: the named metrics and the requirement checks;
 //! * [`config`]: vehicle files, their schema and the typed parameters;
 //! * [`sweep`]: design problems and the grid solver, Pareto fronts, shards.

@@ -1,4 +1,4 @@
-//! Drive cycles (MODEL.md §1): sampled speed traces, the embedded standard
+//! Drive cycles (docs/model.md §1): sampled speed traces, the embedded standard
 //! schedules (EPA UDDS, HWFET, US06; WLTC class 3b; NEDC) with their
 //! sub-cycles (the EcoCAR 4-cycle and its weights, the FTP-75, the WLTC and
 //! NEDC phases), a reader for user cycle files and resampling to a finer

@@ -1,4 +1,4 @@
-//! Test procedures as data (MODEL.md §1, §10): the cycles a vehicle is
+//! Test procedures as data (docs/model.md §1, §10): the cycles a vehicle is
 //! driven over, the weights that combine their per-distance results, and
 //! the label figures a standard procedure reports.
 //!

@@ -21,7 +21,8 @@ pub struct MapArgs {
     /// Number of speeds in the grid (plus the peak speeds).
     #[arg(long, default_value_t = 60)]
     speeds: usize,
-    /// Map a hybrid's motor instead of its engine.
+    /// Map the motor (of a hybrid: instead of its engine); an error for a
+    /// car without a motor.
     #[arg(long)]
     motor: bool,
     /// Number of torque levels per speed, the last at full load.
@@ -66,7 +67,12 @@ pub fn run(args: &MapArgs) -> anyhow::Result<String> {
         .iter()
         .find(|m| m.role == role)
         .or_else(|| machines.first().filter(|_| !args.motor))
-        .ok_or_else(|| anyhow::anyhow!("{}: has no {role} to map", args.vehicle.display()))?;
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: --{role}: the vehicle has no {role}",
+                args.vehicle.display()
+            )
+        })?;
     let points = efficiency_map(machine.map.as_ref(), args.speeds, args.torques);
     let text = csv_text(&HEADER, &rows(&points))?;
     match &args.out {

@@ -169,11 +169,11 @@ fn table(report: &VehicleReport) -> String {
         vec!["top speed km/h".into(), fixed(p.top_speed_kph, 1)],
         vec![
             "gradeability at 60 mph %".into(),
-            fixed(p.gradeability_60mph_pct, 2),
+            opt(p.gradeability_60mph_pct, 2),
         ],
         vec![
             "sustained grade at GVWR %".into(),
-            fixed(p.sustained_grade_gvwr_pct, 2),
+            opt(p.sustained_grade_gvwr_pct, 2),
         ],
     ];
     text.push('\n');
@@ -193,7 +193,13 @@ fn table(report: &VehicleReport) -> String {
                     opt(c.value, 2),
                     fixed(c.target, 2),
                     opt(c.margin, 2),
-                    if c.pass { "pass".into() } else { "FAIL".into() },
+                    match (c.pass, c.not_followed.is_empty()) {
+                        (true, _) => "pass".into(),
+                        (false, true) => "FAIL".into(),
+                        (false, false) => {
+                            format!("FAIL (cycles not followed: {})", c.not_followed.join(", "))
+                        }
+                    },
                 ]
             })
             .collect();
@@ -218,7 +224,15 @@ fn cycle_table(report: &VehicleReport) -> String {
     if report.weighted.is_some() {
         columns.push(("weighted", &json["weighted"]));
     }
-    columns_table("cycle", &columns)
+    let mut rows = number_rows(&columns);
+    let mut drivable = vec!["drivable".to_string()];
+    drivable.extend(columns.iter().map(|(_, c)| match c["drivable"].as_bool() {
+        Some(true) => "yes".into(),
+        Some(false) => "NO".into(),
+        None => String::new(),
+    }));
+    rows.push(drivable);
+    columns_table("cycle", &columns, &rows)
 }
 
 /// The label figures, one column per label column.
@@ -230,11 +244,12 @@ fn label_table(label: &LabelReport) -> String {
         .map(|(name, _)| (name.as_str(), &json["columns"][name]))
         .filter(|(_, figures)| !figures.is_null())
         .collect();
-    columns_table(&format!("{} label", label.procedure), &columns)
+    let title = format!("{} label", label.procedure);
+    columns_table(&title, &columns, &number_rows(&columns))
 }
 
 /// One row per numeric field found in any of the JSON `columns`.
-fn columns_table(title: &str, columns: &[(&str, &serde_json::Value)]) -> String {
+fn number_rows(columns: &[(&str, &serde_json::Value)]) -> Vec<Vec<String>> {
     let mut quantities: Vec<&str> = Vec::new();
     for (_, column) in columns {
         for (key, value) in column.as_object().into_iter().flatten() {
@@ -243,7 +258,7 @@ fn columns_table(title: &str, columns: &[(&str, &serde_json::Value)]) -> String 
             }
         }
     }
-    let rows: Vec<Vec<String>> = quantities
+    quantities
         .iter()
         .map(|q| {
             let mut row = vec![q.to_string()];
@@ -254,10 +269,18 @@ fn columns_table(title: &str, columns: &[(&str, &serde_json::Value)]) -> String 
             );
             row
         })
-        .collect();
+        .collect()
+}
+
+/// `rows` under a header of `title` and the columns' names.
+fn columns_table(
+    title: &str,
+    columns: &[(&str, &serde_json::Value)],
+    rows: &[Vec<String>],
+) -> String {
     let mut header = vec![title];
     header.extend(columns.iter().map(|(n, _)| *n));
-    text_table(&header, &rows)
+    text_table(&header, rows)
 }
 
 /// Six significant digits, without exponent for everyday magnitudes.

@@ -1,4 +1,4 @@
-//! Fuel and tank (MODEL.md §10): lower heating value, density, tank volume,
+//! Fuel and tank (docs/model.md §10): lower heating value, density, tank volume,
 //! well-to-wheel GHG factor, tailpipe CO2 per kg. Fuel energy Wh/km =
 //! m_f·H_l/3600/km; WTW GHG g/km = Wh/km × factor per kWh / 1000; mpg (US) =
 //! distance in miles / fuel in US gallons; tailpipe CO2 g/km = fuel kg/km ×

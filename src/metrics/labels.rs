@@ -130,7 +130,11 @@ pub(super) fn metrics(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRe
                 .filter(|(_, m)| m.style == label.style && m.needs.met_by(caps))
                 .map(|(metric, m)| MetricRef {
                     name: m.name_on(&c.label),
-                    source: Source::Label { metric, column },
+                    source: Source::Label {
+                        metric,
+                        column,
+                        from: c.source,
+                    },
                 }),
         );
     }

@@ -1,9 +1,11 @@
 //! Phase results (docs/model.md §1, §10): the parts of one cycle run that a
 //! procedure reports separately — the WLTC's low … extra-high phases, the
 //! NEDC's ECE and EUDC parts. A phase is not run on its own: its sums are
-//! the differences of the pass's running sums at the last steps of it and
-//! of the phase before, so the phases' results weighted by their distances
-//! add up to the whole cycle's (the junction steps, at rest, included).
+//! those of its steps of the one pass over the whole cycle, added up as the
+//! runner adds up the pass, so the phases' results weighted by their
+//! distances add up to the whole cycle's (the junction steps, at rest,
+//! included). For passes without engine-start fuel (the one-pass
+//! powertrains: conventional, electric).
 
 use serde::Serialize;
 
@@ -52,13 +54,14 @@ pub enum PhaseEnergy<'a> {
     },
 }
 
-/// Records the running sums of a pass at the end of each phase (an
-/// observer of [`crate::powertrain::Powertrain::run_pass`]).
+/// Sums the steps of a pass phase by phase (an observer of
+/// [`crate::powertrain::Powertrain::run_pass`]).
 #[derive(Debug, Clone)]
 pub struct PhaseSplit<'a> {
     phases: &'a [PreparedPhase],
     steps: usize,
-    marks: Vec<CycleTotals>,
+    current: CycleTotals,
+    done: Vec<CycleTotals>,
 }
 
 impl<'a> PhaseSplit<'a> {
@@ -67,42 +70,42 @@ impl<'a> PhaseSplit<'a> {
         PhaseSplit {
             phases,
             steps: 0,
-            marks: Vec::with_capacity(phases.len()),
+            current: CycleTotals::default(),
+            done: Vec::with_capacity(phases.len()),
         }
     }
 
-    /// Takes the next step of the pass.
+    /// Takes the next step of the pass (all of it: a pass that runs the
+    /// whole cycle).
     #[inline]
     pub fn observe(&mut self, record: &StepRecord<'_>) {
+        let Some(phase) = self.phases.get(self.done.len()) else {
+            return;
+        };
         self.steps += 1;
-        let next = self.marks.len();
-        if next < self.phases.len() && self.steps == self.phases[next].end_step {
-            self.marks.push(*record.totals);
+        self.current.add(record, 1.0, false, 0.0);
+        if self.steps == phase.end_step {
+            self.done.push(std::mem::take(&mut self.current));
         }
     }
 
     /// The phases' reports, by label (empty unless the pass reached the end
     /// of every phase).
     pub fn reports(&self, energy: PhaseEnergy<'_>) -> Vec<(String, PhaseReport)> {
-        if self.marks.len() < self.phases.len() {
+        if self.done.len() < self.phases.len() {
             return Vec::new();
         }
-        let mut before = CycleTotals::default();
         self.phases
             .iter()
-            .zip(&self.marks)
-            .map(|(phase, end)| {
-                let report = phase_report(&before, end, energy);
-                before = *end;
-                (phase.label.clone(), report)
-            })
+            .zip(&self.done)
+            .map(|(phase, sums)| (phase.label.clone(), phase_report(sums, energy)))
             .collect()
     }
 }
 
-/// The report of the steps after `before` up to `end`.
-fn phase_report(before: &CycleTotals, end: &CycleTotals, energy: PhaseEnergy<'_>) -> PhaseReport {
-    let distance_m = end.distance_m - before.distance_m;
+/// The report of a phase's sums.
+fn phase_report(sums: &CycleTotals, energy: PhaseEnergy<'_>) -> PhaseReport {
+    let distance_m = sums.distance_m;
     let empty = PhaseReport {
         distance_km: distance_m / 1000.0,
         energy_wh_per_km: 0.0,
@@ -115,7 +118,7 @@ fn phase_report(before: &CycleTotals, end: &CycleTotals, energy: PhaseEnergy<'_>
     };
     match energy {
         PhaseEnergy::Fuel(fuel) => {
-            let used = fuel.use_over(end.fuel_j - before.fuel_j, distance_m);
+            let used = fuel.use_over(sums.fuel_j, distance_m);
             PhaseReport {
                 energy_wh_per_km: used.fuel_wh_per_km,
                 ghg_g_per_km: used.ghg_g_per_km,
@@ -129,7 +132,7 @@ fn phase_report(before: &CycleTotals, end: &CycleTotals, energy: PhaseEnergy<'_>
             charger_efficiency,
             grid_ghg_g_per_kwh,
         } => {
-            let dc = wh_per_km(end.chemical_j - before.chemical_j, distance_m);
+            let dc = wh_per_km(sums.chemical_j, distance_m);
             let ac = dc / charger_efficiency;
             PhaseReport {
                 energy_wh_per_km: ac,
@@ -148,8 +151,8 @@ mod tests {
     use crate::kinematics::{Step, StepKind};
     use crate::powertrain::StepOutcome;
 
-    /// Feeds `split` steps of 1 s at 10 m/s burning 1 kJ each.
-    fn feed(split: &mut PhaseSplit<'_>, steps: usize) -> CycleTotals {
+    /// Feeds `split` steps of 1 s at 10 m/s burning 1 kW.
+    fn feed(split: &mut PhaseSplit<'_>, steps: usize) {
         let step = Step {
             dt_s: 1.0,
             speed_mps: 10.0,
@@ -157,24 +160,22 @@ mod tests {
             sin_grade: 0.0,
             cos_grade: 1.0,
         };
-        let outcome = StepOutcome::default();
-        let mut totals = CycleTotals::default();
+        let outcome = StepOutcome {
+            fuel_w: 1000.0,
+            ..StepOutcome::default()
+        };
         for _ in 0..steps {
-            totals.distance_m += 10.0;
-            totals.fuel_j += 1000.0;
             split.observe(&StepRecord {
                 step: &step,
                 kind: StepKind::Propulsion,
                 force_n: 0.0,
                 outcome: &outcome,
-                totals: &totals,
             });
         }
-        totals
     }
 
     #[test]
-    fn phases_take_the_differences_of_the_running_sums() {
+    fn phases_sum_their_own_steps() {
         let phases = [
             PreparedPhase {
                 label: "a".into(),

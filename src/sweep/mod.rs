@@ -19,7 +19,9 @@
 //!
 //! [`problem`] is the design problem, [`grid`] parses the axes and numbers
 //! the designs, [`pareto`] filters fronts, [`run`] is the grid solver (a
-//! shard in parallel) and [`output`] formats, parses and merges the rows.
+//! shard in parallel), [`output`] formats, parses and merges the rows and
+//! [`shards`] finds a Slurm task's shard and checks that a merge has every
+//! shard.
 //!
 //! ```no_run
 //! use pevsize::sweep::{Shard, Sweep};
@@ -34,6 +36,7 @@ pub mod output;
 pub mod pareto;
 pub mod problem;
 pub mod run;
+pub mod shards;
 
 use std::path::Path;
 
@@ -82,8 +85,7 @@ fn default_max_trace_miss_pct() -> f64 {
     DEFAULT_MAX_TRACE_MISS_PCT
 }
 
-/// Default share of a cycle's wheel energy a feasible design may miss, %.
-pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
+pub use crate::metrics::DEFAULT_MAX_TRACE_MISS_PCT;
 
 /// A grid sweep of a vehicle file: the design problem of its `[sweep]`
 /// table and the grid that solves it.

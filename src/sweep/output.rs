@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use super::pareto::{objective_key, Candidate};
 use super::problem::{Evaluation, Failure};
 use super::run::Tally;
+use super::shards::{self, cell_number, quoted, Coverage};
 use super::{Shard, Sweep};
 use crate::error::{Error, Result};
 
@@ -153,50 +154,64 @@ impl Layout {
     }
 
     /// The design of a CSV record read back from a front file; numbers parse
-    /// back exactly (they were written in shortest round-trip form).
+    /// back exactly (they were written in shortest round-trip form). Every
+    /// number must be empty or a number (metrics and `total_violation` may
+    /// be `inf`, never NaN; parameter values finite), `req_` cells `pass`,
+    /// `fail` or empty, and `feasible` `true` or `false`.
     pub fn row(&self, record: &csv::StringRecord) -> Result<DesignRow> {
-        let bad = |what: &str| {
-            Error::invalid(
+        let width = self.header().len();
+        if record.len() != width {
+            return Err(Error::invalid(
                 "front.csv",
-                format!("bad {what} in row {:?}", record.iter().collect::<Vec<_>>()),
-            )
-        };
-        if record.len() != self.header().len() {
-            return Err(bad("number of fields"));
+                format!("a row has {} fields, the header {width}", record.len()),
+            ));
         }
         let field = |i: usize| record.get(i).unwrap_or("");
-        let number = |i: usize| -> Result<Option<f64>> {
-            match field(i) {
-                "" => Ok(None),
-                text => text
-                    .parse()
-                    .map(Some)
-                    .map_err(|_| bad(&format!("number `{text}`"))),
-            }
+        let design_id: u64 = field(0).parse().map_err(|_| {
+            Error::invalid(
+                "front.csv",
+                format!("design_id {} is not a design number", quoted(field(0))),
+            )
+        })?;
+        let bad = |column: &str, problem: String| {
+            Error::invalid(format!("front.csv: design {design_id}: {column}"), problem)
         };
-        let design_id = field(0).parse().map_err(|_| bad(DESIGN_ID))?;
+        let header = self.header();
+        let number = |i: usize, infinite_ok: bool| {
+            cell_number(field(i), infinite_ok).map_err(|p| bad(&header[i], p))
+        };
         let (p, m, r) = (
             self.parameters.len(),
             self.metrics.len(),
             self.requirements.len(),
         );
         let values = (1..=p)
-            .map(|i| number(i)?.ok_or_else(|| bad("parameter value")))
+            .map(|i| number(i, false)?.ok_or_else(|| bad(&header[i], "is empty".into())))
             .collect::<Result<_>>()?;
-        let metrics = (1 + p..1 + p + m).map(number).collect::<Result<_>>()?;
+        let metrics = (1 + p..1 + p + m)
+            .map(|i| number(i, true))
+            .collect::<Result<_>>()?;
         let requirements = (1 + p + m..1 + p + m + r)
             .map(|i| match field(i) {
                 "pass" => Ok(Some(true)),
                 "fail" => Ok(Some(false)),
                 "" => Ok(None),
-                _ => Err(bad("requirement outcome")),
+                other => Err(bad(
+                    &header[i],
+                    format!("{} is neither pass nor fail", quoted(other)),
+                )),
             })
             .collect::<Result<_>>()?;
         let tail = 1 + p + m + r;
         let feasible = match field(tail + 1) {
             "true" => true,
             "false" => false,
-            _ => return Err(bad(FEASIBLE)),
+            other => {
+                return Err(bad(
+                    FEASIBLE,
+                    format!("{} is neither true nor false", quoted(other)),
+                ))
+            }
         };
         let failure = (!field(tail + 2).is_empty()).then(|| Failure {
             reason: field(tail + 2).to_string(),
@@ -206,7 +221,7 @@ impl Layout {
         let evaluation = Evaluation {
             metrics,
             requirements,
-            violation: number(tail)?,
+            violation: number(tail, true)?,
             feasible,
             failure,
         };
@@ -287,10 +302,14 @@ pub struct Summary {
     pub layout: Layout,
     /// Requirement names used as constraints.
     pub constraints: Vec<String>,
-    /// Wall time, s (summed over the shards of a merge).
-    pub wall_time_s: f64,
-    /// Designs evaluated per second of wall time.
-    pub designs_per_s: f64,
+    /// Wall time of a run, s (`None` for a merge: its shards ran apart).
+    pub wall_time_s: Option<f64>,
+    /// Designs evaluated per second of a run's wall time (`None` for a
+    /// merge).
+    pub designs_per_s: Option<f64>,
+    /// Processor time, CPU-seconds: a run's wall time × its worker threads,
+    /// summed over the shards of a merge.
+    pub cpu_time_s: f64,
 }
 
 /// One shard's output, read back for a merge.
@@ -305,62 +324,27 @@ pub struct ShardFront {
 }
 
 /// The front of the union of all N shards of one grid, with a summary whose
-/// counts (and wall time) are the shards' sums. Fails unless every shard
-/// 0..N of the same grid hash is given exactly once.
+/// counts (and CPU time) are the shards' sums. Fails unless every shard
+/// 0..N of the same grid hash is given exactly once, each with a front
+/// consistent with its summary.
 pub fn merge(parts: Vec<ShardFront>) -> Result<(Vec<DesignRow>, Summary)> {
-    let first = parts
-        .first()
-        .ok_or_else(|| Error::invalid("shards", "no shard outputs given"))?
-        .summary
-        .clone();
-    check_shards(&parts, &first)?;
+    check_shards(&parts)?;
+    let first = parts[0].summary.clone();
     let merged_shards = parts.len() as u64;
-    let (mut tally, mut wall_time_s) = (Tally::new(false), 0.0);
+    let (mut tally, mut cpu_time_s) = (Tally::new(false), 0.0);
     for part in parts {
-        wall_time_s += part.summary.wall_time_s;
+        cpu_time_s += part.summary.cpu_time_s;
         tally = tally.merge(Tally::from_shard(part.summary, part.rows));
     }
-    let (front, mut summary) = tally.finish(first, wall_time_s);
+    let (front, mut summary) = tally.finish(first, None, cpu_time_s);
     summary.merged_shards = merged_shards;
     Ok((front, summary))
 }
 
-fn check_shards(parts: &[ShardFront], first: &Summary) -> Result<()> {
-    let count = first.shard.count;
-    let mut seen: Vec<Option<&str>> = vec![None; count as usize];
-    for part in parts {
-        let s = &part.summary;
-        if s.grid_hash != first.grid_hash {
-            return Err(Error::invalid(
-                "grid_hash",
-                format!(
-                    "{} is a shard of another grid ({}) than {} ({})",
-                    part.source, s.grid_hash, parts[0].source, first.grid_hash
-                ),
-            ));
-        }
-        if s.shard.count != count || s.shard.index >= count {
-            return Err(Error::invalid(
-                "shard",
-                format!("{} is shard {}, not one of {count}", part.source, s.shard),
-            ));
-        }
-        let slot = &mut seen[s.shard.index as usize];
-        if let Some(other) = slot.replace(&part.source) {
-            return Err(Error::invalid(
-                "shard",
-                format!(
-                    "shard {} is given twice: {other} and {}",
-                    s.shard, part.source
-                ),
-            ));
-        }
+fn check_shards(parts: &[ShardFront]) -> Result<()> {
+    let coverage = Coverage::of(parts)?;
+    if !coverage.is_complete() {
+        return Err(Error::invalid("shard", coverage.to_string()));
     }
-    match seen.iter().position(Option::is_none) {
-        Some(missing) => Err(Error::invalid(
-            "shard",
-            format!("shard {missing}/{count} is missing"),
-        )),
-        None => Ok(()),
-    }
+    parts.iter().try_for_each(shards::check_rows)
 }

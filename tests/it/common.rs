@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests.
 
+use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -13,16 +14,26 @@ pub fn assert_rel(what: &str, actual: f64, expected: f64, rel: f64) {
     );
 }
 
-/// Asserts each named `performance` figure of a `simulate` JSON report.
+/// Asserts `actual` rounds to the golden value `printed` at its printed
+/// digits: |actual − printed| ≤ half a unit of its last digit.
 #[track_caller]
-pub fn assert_performance(report: &serde_json::Value, expected: &[(&str, f64)], rel: f64) {
+pub fn assert_printed(what: &str, actual: f64, printed: &str) {
+    let expected: f64 = printed.parse().unwrap();
+    let decimals = printed.split_once('.').map_or(0, |(_, f)| f.len());
+    let half_unit = 0.5 * 10f64.powi(-(decimals as i32));
+    assert!(
+        (actual - expected).abs() <= half_unit * (1.0 + 1e-9),
+        "{what}: got {actual}, printed golden {printed} (off by {:.3} units of the last digit)",
+        (actual - expected).abs() / (2.0 * half_unit)
+    );
+}
+
+/// Asserts each named `performance` figure of a `simulate` JSON report
+/// rounds to its printed golden value.
+#[track_caller]
+pub fn assert_performance_printed(report: &serde_json::Value, expected: &[(&str, &str)]) {
     for (name, value) in expected {
-        assert_rel(
-            name,
-            report["performance"][name].as_f64().unwrap(),
-            *value,
-            rel,
-        );
+        assert_printed(name, report["performance"][name].as_f64().unwrap(), value);
     }
 }
 
@@ -108,4 +119,37 @@ pub fn pass(
         stop: pevsize::powertrain::Stop::Never,
         control,
     }
+}
+
+/// A vehicle file in `dir` extending a shipped one with a `[sweep]` table.
+pub fn sweep_file(dir: &Path, name: &str, base: &str, sweep: &str) -> PathBuf {
+    let path = dir.join(name);
+    let text = format!(
+        "extends = {:?}\n\n[sweep]\n{sweep}\n",
+        vehicle(base).display().to_string()
+    );
+    fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs `pevsize` in `dir`, asserting success; returns stdout.
+#[track_caller]
+pub fn run_ok(dir: &Path, args: &[&str]) -> String {
+    let out = pevsize(dir, args);
+    assert!(
+        out.status.success(),
+        "pevsize {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// A file's text (panics naming the file).
+pub fn read(path: PathBuf) -> String {
+    fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The `summary.json` of a sweep folder.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&read(dir.join("summary.json"))).unwrap()
 }

@@ -1,18 +1,21 @@
 //! The conventional HR-V (MODEL.md §5–§9, §18): golden values, closed-form
 //! and energy-balance checks, scaling and bad inputs.
 
-use pevsize::powertrain::{AnyPowertrain, Control, Powertrain};
+use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain};
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
 
-use crate::common::{assert_performance, assert_rel, pass, pevsize_error, pevsize_json, vehicle};
+use crate::common::{
+    assert_performance_printed, assert_printed, assert_rel, pass, pevsize_error, pevsize_json,
+    vehicle,
+};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
 /// fuel Wh/km, L/100 km, mpg, GHG g/km, mean engine efficiency, range km;
 /// columns udds505, hwfet, us06_city, us06_highway, weighted.
-type Golden = [[f64; 5]; 6];
+type Golden = [[&'static str; 5]; 6];
 const ROWS: [&str; 6] = [
     "fuel_wh_per_km",
     "fuel_l_per_100km",
@@ -23,49 +26,48 @@ const ROWS: [&str; 6] = [
 ];
 
 const PHYSICAL: Golden = [
-    [951.270, 699.406, 1228.58, 790.344, 887.453],
-    [11.1465, 8.19529, 14.3959, 9.26086, 10.3987],
-    [21.1021, 28.7012, 16.3390, 25.3988, 22.6195],
-    [317.724, 233.602, 410.346, 263.975, 296.409],
-    [0.325083, 0.321128, 0.338538, 0.331578, 0.329919],
-    [339.568, 461.850, 262.922, 408.709, 363.986],
+    ["951.270", "699.406", "1228.58", "790.344", "887.453"],
+    ["11.1465", "8.19529", "14.3959", "9.26086", "10.3987"],
+    ["21.1021", "28.7012", "16.3390", "25.3988", "22.6195"],
+    ["317.724", "233.602", "410.346", "263.975", "296.409"],
+    ["0.325083", "0.321128", "0.338538", "0.331578", "0.329919"],
+    ["339.568", "461.850", "262.922", "408.709", "363.986"],
 ];
 const PHYSICAL_MISSES: [u64; 4] = [0, 0, 2, 2];
 
 const STUDY: Golden = [
-    [1102.25, 868.937, 1286.12, 829.951, 977.459],
-    [12.9156, 10.1818, 15.0701, 9.72495, 11.4534],
-    [18.2116, 23.1015, 15.6080, 24.1867, 20.5367],
-    [368.151, 290.225, 429.564, 277.204, 326.471],
-    [0.209977, 0.193977, 0.296771, 0.257393, 0.242375],
-    [293.056, 371.743, 251.160, 389.205, 330.470],
+    ["1102.25", "868.937", "1286.12", "829.951", "977.459"],
+    ["12.9156", "10.1818", "15.0701", "9.72495", "11.4534"],
+    ["18.2116", "23.1015", "15.6080", "24.1867", "20.5367"],
+    ["368.151", "290.225", "429.564", "277.204", "326.471"],
+    ["0.209977", "0.193977", "0.296771", "0.257393", "0.242375"],
+    ["293.056", "371.743", "251.160", "389.205", "330.470"],
 ];
 const STUDY_MISSES: [u64; 4] = [0, 0, 3, 3];
 
 /// 0-60 mph s, 0-100 km/h s, 50-70 mph s, top speed km/h, gradeability %.
-const WOT: [(&str, f64); 5] = [
-    ("accel_0_60_mph_s", 9.85220),
-    ("accel_0_100_kph_s", 10.4298),
-    ("passing_50_70_mph_s", 5.70734),
-    ("top_speed_kph", 200.944),
-    ("gradeability_60mph_pct", 19.1504),
+const WOT: [(&str, &str); 5] = [
+    ("accel_0_60_mph_s", "9.85220"),
+    ("accel_0_100_kph_s", "10.4298"),
+    ("passing_50_70_mph_s", "5.70734"),
+    ("top_speed_kph", "200.944"),
+    ("gradeability_60mph_pct", "19.1504"),
 ];
 
+/// Compares with MODEL.md §18 to its printed digits.
 fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) {
-    const TOL: f64 = 0.005;
-    assert_rel(
+    assert_printed(
         "test mass",
         report["mass_kg"]["test"].as_f64().unwrap(),
-        1695.54,
-        1e-5,
+        "1695.54",
     );
     for (r, row) in ROWS.iter().enumerate() {
         for (c, cycle) in CYCLES.iter().enumerate() {
             let value = report["cycles"][cycle][row].as_f64().unwrap();
-            assert_rel(&format!("{cycle} {row}"), value, golden[r][c], TOL);
+            assert_printed(&format!("{cycle} {row}"), value, golden[r][c]);
         }
         let weighted = report["weighted"][row].as_f64().unwrap();
-        assert_rel(&format!("weighted {row}"), weighted, golden[r][4], TOL);
+        assert_printed(&format!("weighted {row}"), weighted, golden[r][4]);
     }
     for (cycle, expected) in CYCLES.iter().zip(misses) {
         assert_eq!(
@@ -73,7 +75,7 @@ fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) 
             "{cycle} trace misses"
         );
     }
-    assert_performance(report, &WOT, TOL);
+    assert_performance_printed(report, &WOT);
 }
 
 #[test]
@@ -362,6 +364,17 @@ fn the_engine_map_peak_efficiency_matches_model_md_5() {
 }
 
 #[test]
+fn map_motor_of_a_car_without_a_motor_is_an_error_not_the_engine_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let hrv = vehicle("hrv.toml");
+    let err = crate::common::pevsize_error(dir.path(), &["map", hrv.to_str().unwrap(), "--motor"]);
+    assert!(
+        err.contains("hrv.toml: --motor: the vehicle has no motor"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_trace_has_one_row_per_step_with_units_in_the_header() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("trace.csv");
@@ -398,11 +411,11 @@ fn gradeability_stays_at_60_mph_whatever_the_sustained_grade_speed() {
     let p = pevsize::sim::evaluate::performance(&slow, slow.powertrain.as_ref().unwrap());
     assert_rel(
         "gradeability at 60 mph",
-        p.gradeability_60mph_pct,
+        p.gradeability_60mph_pct.unwrap(),
         19.1504,
         0.005,
     );
-    assert!(p.sustained_grade_gvwr_pct > 19.1504, "{p:?}");
+    assert!(p.sustained_grade_gvwr_pct.unwrap() > 19.1504, "{p:?}");
 }
 
 #[test]
@@ -448,4 +461,100 @@ fn backward_scheme_charges_an_uphill_deceleration_as_propulsion() {
     };
     let (midpoint, backward) = (fuel("midpoint"), fuel("backward"));
     assert_rel("backward vs midpoint uphill", backward, midpoint, 0.10);
+}
+
+/// Whether any gear of `c` can deliver wheel force `force_n` at `speed_mps`
+/// with its accessory load, by brute force (first gear over its launch
+/// window, the drivability floor ignored), with a margin of `tol_nm`.
+fn some_gear_delivers(
+    c: &Conventional,
+    force_n: f64,
+    speed_mps: f64,
+    r_w: f64,
+    tol_nm: f64,
+) -> bool {
+    use pevsize::components::engine::{Engine, EngineAtSpeed};
+    use pevsize::components::transmission::Transmission;
+    let (idle, max) = (c.engine.idle_speed_radps(), c.engine.max_speed_radps());
+    let surplus = |w: f64, clutch_nm: f64| {
+        let p = c.engine.at_speed(w);
+        p.max_torque_nm() - clutch_nm - c.accessory_w / w
+    };
+    (0..c.gearbox.gear_count()).any(|g| {
+        let lock = c.gearbox.input_speed_radps(g, speed_mps, r_w);
+        let clutch_nm = c.gearbox.input_torque_nm(g, force_n, r_w);
+        if g > 0 {
+            return lock >= idle && lock <= max && surplus(lock, clutch_nm) > tol_nm;
+        }
+        let (lo, hi) = (idle.max(lock), c.launch_speed_radps.max(lock));
+        (0..=200).any(|i| {
+            let w = lo + (hi - lo) * f64::from(i) / 200.0;
+            w <= max && surplus(w, clutch_nm) > tol_nm
+        })
+    })
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Issue 9 #1: the full-load fallback serves a step only when no gear
+    /// can deliver it (it used to take over on a 1-ulp disagreement between
+    /// the launch solver and the gear choice).
+    #[test]
+    fn the_full_load_fallback_is_used_only_when_no_gear_can_deliver(
+        displacement_l in 0.8f64..2.5,
+        accessory_w in 0.0f64..8000.0,
+        pma_max_bar in 24.0f64..34.0,
+    ) {
+        let car = with_table(&format!(
+            "[engine]\ndisplacement_l = {displacement_l}\naccessory_w = {accessory_w}\npma_max_bar = {pma_max_bar}\n"
+        ));
+        let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else { panic!() };
+        let r_w = car.glider.wheel_radius_m;
+        let forces = crate::common::forces(&car);
+        let mut wrong = Vec::new();
+        for f in &forces {
+            c.run_pass(f, &pass(&car, 0.0, Control::Default), |r| {
+                if r.outcome.full_load
+                    && some_gear_delivers(c, r.force_n, r.step.speed_mps, r_w, 1e-9)
+                {
+                    wrong.push((r.force_n, r.step.speed_mps));
+                }
+            });
+        }
+        proptest::prop_assert!(wrong.is_empty(), "{wrong:?}");
+    }
+}
+
+#[test]
+fn the_downsized_l13a_launches_at_the_lowest_delivering_speed_not_full_load() {
+    let car = Vehicle::from_file(&vehicle("hrv_l13a.toml")).unwrap();
+    let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else {
+        panic!()
+    };
+    let forces = crate::common::forces(&car);
+    let mut fallbacks = 0;
+    c.run_pass(&forces[0], &pass(&car, 0.0, Control::Default), |r| {
+        fallbacks += usize::from(r.outcome.full_load);
+    });
+    assert_eq!(fallbacks, 0, "udds505 needs no full-load fallback");
+}
+
+#[test]
+fn a_speed_the_car_cannot_reach_has_no_gradeability_and_fails_the_grade_requirement() {
+    // Issue 9 #7: with C_d·A = 60 m² the car tops out near 48 km/h; the
+    // gradeability at 60 mph used to wrap around to 11 111 %.
+    let car = with_table("[glider]\ncda_m2 = 60.0\n");
+    let report = pevsize::evaluate(&car).unwrap();
+    let p = &report.performance;
+    assert!(p.top_speed_kph < 60.0 * 1.609344, "{p:?}");
+    assert_eq!(p.gradeability_60mph_pct, None, "{p:?}");
+    assert_eq!(p.sustained_grade_gvwr_pct, None, "{p:?}");
+    let checks = report.requirements.unwrap();
+    let grade = &checks
+        .iter()
+        .find(|(n, _)| n == "sustained_grade_pct")
+        .unwrap()
+        .1;
+    assert!(!grade.pass && grade.value.is_none(), "{grade:?}");
 }

@@ -4,10 +4,15 @@
 mod cli;
 mod common;
 mod conventional;
+mod docs;
 mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod merge;
 mod procedures;
+mod seams;
+mod signals;
+mod slurm;
 mod sweep;
 mod wheels_golden;

@@ -74,20 +74,53 @@ pub enum Error {
 }
 
 impl Error {
-    /// An [`Error::Invalid`] for `field`.
+    /// An [`Error::Invalid`] for `field`; control characters in either
+    /// (echoed from the input) are [`escaped`].
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {
-            field: field.into(),
-            message: message.into(),
+            field: escaped(field.into()),
+            message: escaped(message.into()),
         }
     }
 
-    /// Wraps this error as occurring in `file`.
+    /// Wraps this error as occurring in `file` (its name [`escaped`]).
     pub fn in_file(self, file: impl Into<String>) -> Self {
         Error::InFile {
-            file: file.into(),
+            file: escaped(file.into()),
             source: Box::new(self),
         }
+    }
+}
+
+/// `text` with its control characters (newlines, terminal escape
+/// sequences) and bidirectional-text overrides escaped as `\n`, `\u{1b}`,
+/// so that input echoed in a message keeps it on one line and inert.
+pub fn escaped(text: String) -> String {
+    let unsafe_char =
+        |c: char| c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    if !text.chars().any(unsafe_char) {
+        return text;
+    }
+    let mut safe = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if unsafe_char(c) {
+            safe.extend(c.escape_default());
+        } else {
+            safe.push(c);
+        }
+    }
+    safe
+}
+
+/// `x` in a short form for messages: plain decimals for everyday
+/// magnitudes (`0.25`, `6700`), scientific notation beyond them (`1e300`,
+/// `1e-300`) instead of hundreds of digits.
+pub fn short(x: f64) -> String {
+    let magnitude = x.abs();
+    if magnitude == 0.0 || !magnitude.is_finite() || (1e-4..1e15).contains(&magnitude) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -98,7 +131,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must be a positive number, got {value}"),
+            format!("must be a positive number, got {}", short(value)),
         ))
     }
 }
@@ -125,7 +158,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must be zero or positive, got {value}"),
+            format!("must be zero or positive, got {}", short(value)),
         ))
     }
 }
@@ -137,7 +170,56 @@ pub fn require_in_range(field: &str, value: f64, low: f64, high: f64) -> Result<
     } else {
         Err(Error::invalid(
             field,
-            format!("must be at least {low} and below {high}, got {value}"),
+            format!(
+                "must be at least {} and below {}, got {}",
+                short(low),
+                short(high),
+                short(value)
+            ),
         ))
+    }
+}
+
+/// Checks that `value` is finite and at least `low`.
+pub fn require_at_least(field: &str, value: f64, low: f64) -> Result<()> {
+    if value.is_finite() && value >= low {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("must be at least {}, got {}", short(low), short(value)),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn echoed_text_is_escaped() {
+        assert_eq!(
+            escaped("a\nb\u{1b}[31m\u{202e}".into()),
+            "a\\nb\\u{1b}[31m\\u{202e}"
+        );
+        assert_eq!(escaped("5 °C — ok".into()), "5 °C — ok");
+        let err = Error::invalid("sweep.axes.\ngine", "got `\r`").to_string();
+        assert_eq!(err, "sweep.axes.\\ngine: got `\\r`");
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(short(1e300), "1e300");
+        assert_eq!(short(-1e-300), "-1e-300");
+        assert_eq!(short(0.25), "0.25");
+        assert_eq!(short(6700.0), "6700");
+        assert_eq!(short(-0.0), "-0");
+        assert_eq!(short(f64::NAN), "NaN");
+        let err = require_positive("a.b", -1e300).unwrap_err().to_string();
+        assert_eq!(err, "a.b: must be a positive number, got -1e300");
+        let err = require_in_range("a.b", 1e-300, 0.5, 1e300)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "a.b: must be at least 0.5 and below 1e300, got 1e-300");
     }
 }

@@ -100,7 +100,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
             &["quantity", "value"],
             &flat_rows(&serde_json::to_value(&report)?),
         ),
-        Format::Table => Ok(table(&report)),
+        Format::Table => table(&report),
     }
 }
 
@@ -146,9 +146,9 @@ fn opt(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "not reached".into(), |v| fixed(v, decimals))
 }
 
-fn table(report: &VehicleReport) -> String {
+fn table(report: &VehicleReport) -> anyhow::Result<String> {
     let mut text = format!("{} — scheme {}\n\n", report.vehicle, report.scheme);
-    let mass = serde_json::to_value(report.mass_kg).unwrap_or_default();
+    let mass = serde_json::to_value(report.mass_kg)?;
     let mass_rows: Vec<Vec<String>> = mass
         .as_object()
         .into_iter()
@@ -179,10 +179,10 @@ fn table(report: &VehicleReport) -> String {
     text.push('\n');
     text.push_str(&text_table(&["performance", ""], &perf_rows));
     text.push('\n');
-    text.push_str(&cycle_table(report));
+    text.push_str(&cycle_table(report)?);
     if let Some(label) = &report.label {
         text.push('\n');
-        text.push_str(&label_table(label));
+        text.push_str(&label_table(label)?);
     }
     if let Some(requirements) = &report.requirements {
         let rows: Vec<Vec<String>> = requirements
@@ -209,13 +209,13 @@ fn table(report: &VehicleReport) -> String {
             &rows,
         ));
     }
-    text
+    Ok(text)
 }
 
 /// Per-cycle rows (plus weighted), from the JSON form so every powertrain's
 /// fields show without a table per kind.
-fn cycle_table(report: &VehicleReport) -> String {
-    let json = serde_json::to_value(report).unwrap_or_default();
+fn cycle_table(report: &VehicleReport) -> anyhow::Result<String> {
+    let json = serde_json::to_value(report)?;
     let mut columns: Vec<(&str, &serde_json::Value)> = report
         .cycles
         .iter()
@@ -232,12 +232,12 @@ fn cycle_table(report: &VehicleReport) -> String {
         None => String::new(),
     }));
     rows.push(drivable);
-    columns_table("cycle", &columns, &rows)
+    Ok(columns_table("cycle", &columns, &rows))
 }
 
 /// The label figures, one column per label column.
-fn label_table(label: &LabelReport) -> String {
-    let json = serde_json::to_value(label).unwrap_or_default();
+fn label_table(label: &LabelReport) -> anyhow::Result<String> {
+    let json = serde_json::to_value(label)?;
     let columns: Vec<(&str, &serde_json::Value)> = label
         .columns
         .iter()
@@ -245,7 +245,7 @@ fn label_table(label: &LabelReport) -> String {
         .filter(|(_, figures)| !figures.is_null())
         .collect();
     let title = format!("{} label", label.procedure);
-    columns_table(&title, &columns, &number_rows(&columns))
+    Ok(columns_table(&title, &columns, &number_rows(&columns)))
 }
 
 /// One row per numeric field found in any of the JSON `columns`.

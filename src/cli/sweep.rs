@@ -23,7 +23,7 @@ use std::sync::Arc;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::{csv_text, json_text, remove_stray_temp_files, temp_file_in, write_atomically};
+use super::output::{csv_text, json_text, remove_stray_temp_files, write_atomically, OutputFile};
 use pevsize::sweep::output::{self, DesignRow, Layout, ShardFront};
 use pevsize::sweep::shards::Coverage;
 use pevsize::sweep::{FrontKind, Observer, Outcome, Shard, Summary, Sweep};
@@ -63,6 +63,9 @@ pub struct MergeArgs {
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     out: PathBuf,
 }
+
+/// Most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
 
 const FRONT: &str = "front.csv";
 const SUMMARY: &str = "summary.json";
@@ -140,6 +143,10 @@ impl Progress {
 
 /// Runs the sweep (or one shard of it) and writes its outputs.
 pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
+    let threads = args.threads.unwrap_or(0);
+    if threads > MAX_THREADS {
+        bail!("--threads {threads}: at most {MAX_THREADS} worker threads");
+    }
     if let Some(name) = &args.procedure {
         super::simulate::preset(name)?;
     }
@@ -155,17 +162,27 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     let shard = shard.unwrap_or(Shard::WHOLE);
     prepare_out(&out)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
+        .num_threads(threads)
         .build()
         .context("cannot start the worker threads")?;
     let range = shard.range(sweep.grid.size());
     let progress = Progress::new(range.end - range.start)?;
     let header = Layout::of(&sweep).header();
+    // A design whose evaluation panics is a counted failure with its message
+    // in summary.json; the default hook would print each (with a backtrace).
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
     let outcome = if args.all {
-        pool.install(|| run_with_all(&sweep, shard, &progress, &header, &out))?
+        pool.install(|| run_with_all(&sweep, shard, &progress, &header, &out))
     } else {
-        pool.install(|| sweep.run(shard, &progress, None))?
+        pool.install(|| {
+            sweep
+                .run(shard, &progress, None)
+                .map_err(anyhow::Error::from)
+        })
     };
+    std::panic::set_hook(hook);
+    let outcome = outcome?;
     if let Some(bar) = &progress.bar {
         bar.finish_and_clear();
     }
@@ -207,22 +224,23 @@ fn run_with_all(
     header: &[String],
     out: &Path,
 ) -> anyhow::Result<Outcome> {
-    let temp = temp_file_in(out).with_context(|| format!("cannot write in {}", out.display()))?;
-    let mut writer = csv::Writer::from_writer(BufWriter::new(temp.as_file()));
+    let all = out.join(ALL);
+    let mut file =
+        OutputFile::create(&all).with_context(|| format!("cannot write {}", all.display()))?;
+    let mut writer = csv::Writer::from_writer(BufWriter::new(&mut file));
     writer.write_record(header)?;
     let mut sink = |row: &DesignRow| {
         writer
             .write_record(row.record())
             .map_err(|e| pevsize::Error::Io {
-                path: out.join(ALL),
+                path: all.clone(),
                 source: e.into(),
             })
     };
     let outcome = sweep.run(shard, progress, Some(&mut sink))?;
     writer.into_inner().map_err(|e| e.into_error())?.flush()?;
-    temp.persist(out.join(ALL))
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", out.join(ALL).display()))?;
+    file.commit()
+        .with_context(|| format!("cannot write {}", all.display()))?;
     Ok(outcome)
 }
 

@@ -16,7 +16,7 @@ use crate::components::motor::MotorModel;
 use crate::components::transmission::Transmission;
 use crate::components::Glider;
 use crate::cycle::load_cycle;
-use crate::error::{require_non_negative, require_positive, Error, Result};
+use crate::error::{require_at_least, require_non_negative, require_positive, Error, Result};
 use crate::metrics::{self, Capabilities};
 use crate::powertrain::control::{ControlSettings, Strategy};
 use crate::powertrain::parallel::HybridSettings;
@@ -398,7 +398,8 @@ impl Simulation {
         if let Some(dt_s) = self.dt_s {
             require_positive("simulation.dt_s", dt_s)?;
         }
-        require_positive("simulation.wot_dt_s", self.wot_dt_s)?;
+        // At most 1.2·10⁶ Euler steps per run.
+        require_at_least("simulation.wot_dt_s", self.wot_dt_s, 1e-4)?;
         require_non_negative("simulation.min_rpm_in_gear_rpm", self.min_rpm_in_gear_rpm)
     }
 }

@@ -213,8 +213,13 @@ pub fn evaluate_on<P: Powertrain>(
     let performance = performance(vehicle, powertrain);
     let reports: Vec<(String, CycleReport)> = cycles
         .iter()
-        .map(|cycle| (cycle.name.clone(), cycle_report(vehicle, powertrain, cycle)))
-        .collect();
+        .map(|cycle| {
+            Ok((
+                cycle.name.clone(),
+                cycle_report(vehicle, powertrain, cycle)?,
+            ))
+        })
+        .collect::<Result<_>>()?;
     let weighted = (!reports.is_empty() && cycles.iter().all(|c| c.weight > 0.0))
         .then(|| weighted_report(cycles, &reports));
     let procedure = &vehicle.procedure;
@@ -257,7 +262,11 @@ pub fn performance<P: Powertrain>(vehicle: &Vehicle<P>, powertrain: &P) -> Perfo
     )
 }
 
-fn cycle_report<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, cycle: &PreparedCycle) -> CycleReport {
+fn cycle_report<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    pt: &P,
+    cycle: &PreparedCycle,
+) -> Result<CycleReport> {
     let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
     let mut phases = PhaseSplit::new(&cycle.phases);
     if pt.hybrid().is_some() {
@@ -265,7 +274,7 @@ fn cycle_report<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, cycle: &PreparedCyc
     } else if pt.storage().is_some() {
         electric_cycle(vehicle, pt, &forces, &mut phases)
     } else {
-        conventional_cycle(vehicle, pt, &forces, &mut phases)
+        Ok(conventional_cycle(vehicle, pt, &forces, &mut phases))
     }
 }
 
@@ -325,7 +334,7 @@ fn electric_cycle<P: Powertrain>(
     pt: &P,
     forces: &CycleForces,
     phases: &mut PhaseSplit<'_>,
-) -> CycleReport {
+) -> Result<CycleReport> {
     let storage = pt.storage().unwrap_or(Storage {
         window: SocWindow { min: 0.0, max: 1.0 },
         charger_efficiency: 1.0,
@@ -336,10 +345,10 @@ fn electric_cycle<P: Powertrain>(
     let distance_m = forces.kinematics().distance_m();
     let dc = wh_per_km(t.chemical_j, distance_m);
     let ac = dc / storage.charger_efficiency;
-    CycleReport {
+    Ok(CycleReport {
         energy_wh_per_km: ac,
         ghg_g_per_km: ac * vehicle.grid_ghg_g_per_kwh / 1000.0,
-        range_km: range::range_m(pt, forces, &pass, storage.window.min) / 1000.0,
+        range_km: range::range_m(pt, forces, &pass, storage.window.min)? / 1000.0,
         electric: Some(ElectricCycleReport {
             electricity_dc_wh_per_km: dc,
             electricity_ac_wh_per_km: ac,
@@ -353,20 +362,24 @@ fn electric_cycle<P: Powertrain>(
             grid_ghg_g_per_kwh: vehicle.grid_ghg_g_per_kwh,
         }),
         ..CycleReport::empty(distance_m).with_misses(&t.misses, t.over_speed_steps == 0, t.demand_j)
-    }
+    })
 }
 
-fn hybrid_cycle<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, forces: &CycleForces) -> CycleReport {
+fn hybrid_cycle<P: Powertrain>(
+    vehicle: &Vehicle<P>,
+    pt: &P,
+    forces: &CycleForces,
+) -> Result<CycleReport> {
     let (mass, r_w) = (vehicle.test_mass_kg(), vehicle.glider.wheel_radius_m);
     let plug_in = pt.hybrid().is_some_and(|h| h.plug_in);
     let cd = if plug_in {
-        hybrid::cd_run(pt, forces, mass, r_w)
+        hybrid::cd_run(pt, forces, mass, r_w)?
     } else {
         Default::default()
     };
     let distance_m = forces.kinematics().distance_m();
     let Some(cs) = hybrid::cs_run(pt, forces, mass, r_w, Minimiser::FewCandidates) else {
-        return CycleReport::empty(distance_m);
+        return Ok(CycleReport::empty(distance_m));
     };
     let fuel = &vehicle.fuel;
     let inputs = UfInputs {
@@ -380,13 +393,13 @@ fn hybrid_cycle<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P, forces: &CycleForce
     let mut misses = cd.misses;
     misses.merge(&cs.first.misses);
     let demand_j = cd.demand_j + cs.first.demand_j;
-    CycleReport {
+    Ok(CycleReport {
         energy_wh_per_km: report.uf_total_wh_per_km,
         ghg_g_per_km: report.uf_ghg_g_per_km,
         range_km: report.total_range_km,
         hybrid: Some(report),
         ..CycleReport::empty(distance_m).with_misses(&misses, true, demand_j)
-    }
+    })
 }
 
 impl CycleReport {

@@ -235,9 +235,9 @@ fn inline_cell_files(table: &mut toml::Table) -> Result<()> {
     let Some(toml::Value::String(path)) = battery.get("cell") else {
         return Ok(());
     };
-    let cell = config::load_table(Path::new(path)).map_err(|e| {
-        Error::invalid("battery.cell", format!("cannot read cell file {path}: {e}"))
-    })?;
+    let text = config::read_text_for("battery.cell", "cell file", Path::new(path))?;
+    let cell = config::parse_table(&text)
+        .map_err(|e| Error::invalid("battery.cell", format!("cell file {path}: {e}")))?;
     battery.insert("cell".into(), toml::Value::Table(cell));
     Ok(())
 }
@@ -251,22 +251,24 @@ fn parse_grid(specs: &[grid::AxisSpec], base: &VehicleSpec) -> Result<(Grid, Vec
         .battery
         .as_ref()
         .is_none_or(|b| matches!(b.cell, CellSource::Inline(_))));
-    let mut axes = Vec::with_capacity(specs.len());
-    let mut parameters = Vec::with_capacity(specs.len());
-    for spec in specs {
-        let field = format!("sweep.axes.{}", spec.path);
-        let parameter = Parameter::resolve(&field, &spec.path, base)?;
-        let axis = Axis::parse(spec, parameter.kind == ValueKind::Integer)?;
+    let parameters = specs
+        .iter()
+        .map(|spec| Parameter::resolve(&format!("sweep.axes.{}", spec.path), &spec.path, base))
+        .collect::<Result<Vec<_>>>()?;
+    let paths: Vec<&String> = specs.iter().map(|a| &a.path).collect();
+    problem::reject_repeats("sweep.axes", &paths)?;
+    let integer: Vec<bool> = parameters
+        .iter()
+        .map(|p| p.kind == ValueKind::Integer)
+        .collect();
+    let grid = Grid::parse(specs, &integer)?;
+    for (axis, parameter) in grid.axes.iter().zip(&parameters) {
         if let Some(bad) = axis.float_values().find(|v| !parameter.accepts(*v)) {
             return Err(Error::invalid(
-                field,
-                format!("{} cannot take the value {bad}", spec.path),
+                format!("sweep.axes.{}", axis.path),
+                format!("{} cannot take the value {bad}", axis.path),
             ));
         }
-        axes.push(axis);
-        parameters.push(parameter);
     }
-    let paths: Vec<&String> = axes.iter().map(|a| &a.path).collect();
-    problem::reject_repeats("sweep.axes", &paths)?;
-    Ok((Grid::new(axes)?, parameters))
+    Ok((grid, parameters))
 }

@@ -3,12 +3,12 @@
 //! NEDC phases adding up to the whole cycle, BEV range and MPGe under the
 //! EPA procedure, sweeps under a preset, and the EcoCAR default unchanged.
 
-use std::fs;
-use std::path::Path;
-
 use serde_json::Value;
 
-use crate::common::{assert_rel, pevsize, pevsize_error, pevsize_json, variant, vehicle};
+use crate::common::{
+    assert_rel, pevsize, pevsize_error, pevsize_json, read, run_ok, summary, sweep_file, variant,
+    vehicle,
+};
 
 /// `pevsize simulate VEHICLE --format json` with `extra` arguments.
 fn simulate(file: &str, extra: &[&str]) -> Value {
@@ -272,8 +272,7 @@ fn the_ecocar_default_is_the_ecocar_preset() {
 }
 
 /// 2 × 2 = 4 HR-V designs.
-const SMALL_SWEEP: &str = r#"[sweep]
-objectives = ["energy_wh_per_km", "accel_0_60_mph_s"]
+const SMALL_SWEEP: &str = r#"objectives = ["energy_wh_per_km", "accel_0_60_mph_s"]
 constraints = ["top_speed_kph", "accel_0_60_mph_s"]
 axes = [
   { path = "engine.displacement_l", values = [1.4, 1.8] },
@@ -281,42 +280,17 @@ axes = [
 ]
 "#;
 
-fn write_sweep(dir: &Path, name: &str, procedure: &str) -> String {
-    let path = dir.join(name);
-    let text = format!(
-        "extends = {:?}\n{procedure}\n{SMALL_SWEEP}",
-        vehicle("hrv.toml").display().to_string()
-    );
-    fs::write(&path, text).unwrap();
-    path.display().to_string()
-}
-
-#[track_caller]
-fn sweep_ok(dir: &Path, args: &[&str]) {
-    let out = pevsize(dir, args);
-    assert!(
-        out.status.success(),
-        "pevsize {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
 #[test]
 fn a_sweep_under_epa_combined_writes_the_procedures_columns() {
     let tmp = tempfile::tempdir().unwrap();
-    let plain = write_sweep(tmp.path(), "plain.toml", "");
-    let keyed = write_sweep(
-        tmp.path(),
-        "keyed.toml",
-        "[procedure]\npreset = \"epa_combined\"\n",
-    );
-    sweep_ok(
-        tmp.path(),
-        &["sweep", &plain, "--procedure", "epa_combined"],
-    );
-    sweep_ok(tmp.path(), &["sweep", &keyed, "-o", "keyed-out"]);
-    let read = |path: &str| fs::read_to_string(tmp.path().join(path)).unwrap();
-    let front = read("sweep-out/plain.epa_combined/front.csv");
+    let dir = tmp.path();
+    let plain = sweep_file(dir, "plain.toml", "hrv.toml", SMALL_SWEEP);
+    let keyed_sweep = format!("{SMALL_SWEEP}\n[procedure]\npreset = \"epa_combined\"\n");
+    let keyed = sweep_file(dir, "keyed.toml", "hrv.toml", &keyed_sweep);
+    let (plain, keyed) = (plain.to_str().unwrap(), keyed.to_str().unwrap());
+    run_ok(dir, &["sweep", plain, "--procedure", "epa_combined"]);
+    run_ok(dir, &["sweep", keyed, "-o", "keyed-out"]);
+    let front = read(dir.join("sweep-out/plain.epa_combined/front.csv"));
     let header: Vec<&str> = front.lines().next().unwrap().split(',').collect();
     let at = |name: &str| header.iter().position(|h| *h == name);
     let city = at("mpg_unadjusted_city").expect("city column");
@@ -325,13 +299,12 @@ fn a_sweep_under_epa_combined_writes_the_procedures_columns() {
     assert_eq!(at("req_energy_wh_per_km"), Some(city + 3));
     assert_eq!(
         front,
-        read("keyed-out/front.csv"),
+        read(dir.join("keyed-out/front.csv")),
         "option and file key agree"
     );
-    let summary = |path: &str| -> Value { serde_json::from_str(&read(path)).unwrap() };
     assert_eq!(
-        summary("sweep-out/plain.epa_combined/summary.json")["grid_hash"],
-        summary("keyed-out/summary.json")["grid_hash"]
+        summary(&dir.join("sweep-out/plain.epa_combined"))["grid_hash"],
+        summary(&dir.join("keyed-out"))["grid_hash"]
     );
 }
 

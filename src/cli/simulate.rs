@@ -71,9 +71,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
     if let Some(name) = &args.procedure {
         vehicle.procedure = preset(name)?;
     }
-    let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
     let single = match &args.cycle {
-        Some(name) => Some(PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?),
+        Some(name) => Some(prepared_cycle(&vehicle, Some(name))?),
         None => None,
     };
     let report = match &single {
@@ -84,10 +83,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
     if let Some(path) = &args.trace {
         let cycle = match single {
             Some(cycle) => cycle,
-            None => {
-                let first = vehicle.procedure.cycles.first().context("no cycle")?;
-                PreparedCycle::new(&first.cycle, first.weight, scheme, dt_s)?
-            }
+            None => prepared_cycle(&vehicle, None)?,
         };
         write_trace(&vehicle, &cycle, path)?;
     }
@@ -102,6 +98,23 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
         ),
         Format::Table => table(&report),
     }
+}
+
+/// Cycle `name` (standard name or CSV file; default the first of the
+/// vehicle's procedure, udds505 under EcoCAR) prepared for the vehicle's
+/// scheme and step.
+pub(super) fn prepared_cycle(
+    vehicle: &Vehicle,
+    name: Option<&str>,
+) -> anyhow::Result<PreparedCycle> {
+    let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
+    Ok(match name {
+        Some(name) => PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?,
+        None => {
+            let first = vehicle.procedure.cycles.first().context("no cycle")?;
+            PreparedCycle::new(&first.cycle, first.weight, scheme, dt_s)?
+        }
+    })
 }
 
 fn write_trace(vehicle: &Vehicle, cycle: &PreparedCycle, path: &Path) -> anyhow::Result<()> {

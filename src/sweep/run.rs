@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::bounds::{front_at_bounds, AxisBounds};
 use super::output::{DesignRow, FailureCount, FrontKind, Layout, Summary};
 use super::pareto::FrontBuilder;
 use super::problem::DesignProblem;
@@ -123,6 +124,8 @@ impl Sweep {
             wall_time_s: None,
             designs_per_s: None,
             cpu_time_s: 0.0,
+            front_at_bounds: self.grid.axes.iter().map(AxisBounds::of).collect(),
+            command: None,
         }
     }
 }
@@ -268,6 +271,7 @@ impl Tally {
             wall_time_s,
             designs_per_s: wall_time_s.map(|t| self.designs as f64 / t.max(1e-9)),
             cpu_time_s,
+            front_at_bounds: front_at_bounds(&template.front_at_bounds, &front),
             ..template
         };
         (front, summary)

@@ -486,6 +486,8 @@ mod tests {
             wall_time_s: None,
             designs_per_s: None,
             cpu_time_s: 0.0,
+            front_at_bounds: Vec::new(),
+            command: None,
         };
         ShardFront {
             source: source.into(),

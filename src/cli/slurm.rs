@@ -133,7 +133,7 @@ fn plan(args: &SlurmArgs) -> anyhow::Result<Plan> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&args.vehicle));
+        .unwrap_or_else(|| default_out(&args.vehicle, None));
     let full = std::path::absolute(&out).unwrap_or_else(|_| out.clone());
     if full
         .to_string_lossy()

@@ -15,6 +15,7 @@ mod merge;
 mod mutated_inputs;
 mod outputs;
 mod plots;
+mod procedures;
 mod report;
 mod seams;
 mod signals;

@@ -22,7 +22,8 @@ use pevsize::Vehicle;
 pub struct MapPlotArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
-    /// Cycle whose operating points are drawn (standard name or CSV file) [default: udds505].
+    /// Cycle whose operating points are drawn (standard name or CSV file) [default: the
+    /// procedure's first, udds505].
     #[arg(long)]
     cycle: Option<String>,
     /// Map a hybrid's motor instead of its engine.

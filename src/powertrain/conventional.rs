@@ -249,6 +249,38 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         }
     }
 
+    /// The best gear's full-load force at `speed_mps`, N: the maximum of
+    /// [`Conventional::full_load_force_n`] over the gears, with two
+    /// divisions per call instead of three per gear, and no gear evaluated
+    /// whose peak-torque force cannot beat the best so far.
+    #[inline]
+    fn best_full_load_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
+        let bound_nm = self.engine.peaks().torque_nm * (1.0 + 1e-9);
+        let (inv_r, inv_v) = (1.0 / r_w, 1.0 / speed_mps);
+        let eta = self.gearbox.efficiency();
+        let mut best: f64 = 0.0;
+        for gear in 0..self.gearbox.gear_count() {
+            let ratio = self.gearbox.ratio(gear);
+            let force_per_nm = ratio * eta * inv_r;
+            if bound_nm * force_per_nm <= best {
+                continue;
+            }
+            let lock = ratio * speed_mps * inv_r;
+            let slipping = gear == 0 && lock < self.launch_speed_radps;
+            let speed = if slipping { self.launch_speed_radps } else { lock };
+            let max_torque_nm = self.engine.max_torque_nm(speed);
+            if max_torque_nm > 0.0 {
+                let accessory_nm = if slipping {
+                    self.accessory_w / speed
+                } else {
+                    self.accessory_w * self.gearbox.inverse_ratio(gear) * r_w * inv_v
+                };
+                best = best.max((max_torque_nm - accessory_nm) * force_per_nm);
+            }
+        }
+        best
+    }
+
     /// Full load in the gear with the most full-load wheel power (trace miss).
     fn full_load_fallback(&self, demand_w: f64, speed_mps: f64, r_w: f64) -> EngineStep {
         let mut best = EngineStep {
@@ -521,18 +553,7 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// while its lock-up speed is below it.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         match self.control.shift {
-            Shift::Economy => {
-                // No gear beats its peak-torque force: skip a gear whose bound
-                // is no better than the best so far (the same maximum).
-                let bound_nm = self.engine.peaks().torque_nm * (1.0 + 1e-9);
-                let mut best = 0.0;
-                for gear in 0..self.gearbox.gear_count() {
-                    if self.gearbox.wheel_force_n(gear, bound_nm, r_w) > best {
-                        best = f64::max(best, self.full_load_force_n(gear, speed_mps, r_w));
-                    }
-                }
-                best
-            }
+            Shift::Economy => self.best_full_load_force_n(speed_mps, r_w),
             Shift::Lowest => {
                 self.full_load_force_n(self.report_gear(speed_mps, r_w), speed_mps, r_w)
             }

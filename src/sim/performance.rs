@@ -76,7 +76,13 @@ pub fn acceleration_times<const N: usize>(
 ) -> [Option<f64>; N] {
     let top = targets_mps.iter().copied().fold(0.0, f64::max);
     let mut times = [None; N];
+    // The lowest target not yet reached: most steps reach none.
+    let mut next = targets_mps.iter().copied().fold(f64::INFINITY, f64::min);
     acceleration_run(traction, road, mass_kg, test, top, |step| {
+        if step.v_end_mps < next {
+            return;
+        }
+        next = f64::INFINITY;
         for (slot, &target) in times.iter_mut().zip(&targets_mps) {
             if slot.is_none() && step.v_end_mps >= target {
                 *slot = Some(
@@ -84,6 +90,9 @@ pub fn acceleration_times<const N: usize>(
                         + step.dt_s * (target - step.v_start_mps)
                             / (step.v_end_mps - step.v_start_mps),
                 );
+            }
+            if slot.is_none() {
+                next = next.min(target);
             }
         }
     });
@@ -115,11 +124,11 @@ pub fn acceleration_run(
     mut observe: impl FnMut(WotStep),
 ) {
     let r_w = road.wheel_radius_m();
-    let inertia_kg = mass_kg * road.inertia_factor();
+    let per_inertia_kg = 1.0 / (mass_kg * road.inertia_factor());
     let (mut t, mut v) = (0.0, 0.0);
     while v < until_mps && t < test.max_time_s {
         let resistance_n = road.moving_terms(v, 0.0, 1.0).force_n(mass_kg);
-        let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) / inertia_kg;
+        let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) * per_inertia_kg;
         if accel <= 0.0 {
             break;
         }

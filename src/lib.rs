@@ -7,7 +7,8 @@
 //!
 //! Layers, each using only the ones before it:
 //!
-//! * [`cycle`], [`kinematics`], [`table`], [`units`]: data and numerics;
+//! * [`cycle`], [`kinematics`], [`table`], [`units`], [`fit`]: data and
+//!   numerics (least-squares fits of model coefficients to measured data);
 //! * [`components`]: road load, engines, motors, batteries, transmissions,
 //!   fuel — each a trait with its models;
 //! * [`powertrain`]: the [`powertrain::Powertrain`] trait, the architectures,
@@ -37,6 +38,7 @@ pub mod components;
 pub mod config;
 pub mod cycle;
 pub mod error;
+pub mod fit;
 pub mod kinematics;
 pub mod metrics;
 pub mod powertrain;

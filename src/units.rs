@@ -26,8 +26,21 @@ pub const PA_PER_BAR: f64 = 1.0e5;
 pub const M3_PER_L: f64 = 1.0e-3;
 /// Rad/s in one revolution per minute.
 pub const RADPS_PER_RPM: f64 = std::f64::consts::PI / 30.0;
+/// Newtons in one pound-force (exact).
+pub const N_PER_LBF: f64 = 4.448_221_615_260_5;
 /// Coulombs in one ampere-hour.
 pub const C_PER_AH: f64 = 3600.0;
+
+/// `speed_rpm` rounded to 1e-6 rpm, so that a speed converted from rad/s
+/// prints as 750 rather than 750.0000000000001.
+pub fn round_rpm(speed_rpm: f64) -> f64 {
+    (speed_rpm * 1e6).round() / 1e6
+}
+
+/// A speed in rad/s as rpm, rounded by [`round_rpm`].
+pub fn rpm_of(speed_radps: f64) -> f64 {
+    round_rpm(speed_radps / RADPS_PER_RPM)
+}
 
 /// Converts an energy in joules over a distance in metres to Wh/km.
 pub fn wh_per_km(energy_j: f64, distance_m: f64) -> f64 {
@@ -42,6 +55,14 @@ pub fn mpg_from_l_per_100km(l_per_100km: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rpm_converted_back_from_rad_per_s_is_clean() {
+        let speed = 750.0 * RADPS_PER_RPM;
+        assert_ne!(speed / RADPS_PER_RPM, 750.0);
+        assert_eq!(rpm_of(speed), 750.0);
+        assert_eq!(round_rpm(3628.310_123_4), 3628.310_123);
+    }
 
     #[test]
     fn sixty_mph_in_mps() {

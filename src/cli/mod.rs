@@ -3,6 +3,7 @@
 //! stdout exits 0.
 
 mod cycles;
+mod fit;
 mod map;
 mod output;
 mod simulate;
@@ -34,8 +35,12 @@ enum Command {
     Wheels(wheels::WheelsArgs),
     /// A vehicle's masses, performance, cycle energy and requirements.
     Simulate(simulate::SimulateArgs),
-    /// A machine's efficiency map and full-load curve as CSV.
+    /// A machine's efficiency map and full-load curve as CSV (or, with
+    /// `--grid`, the map a `model = "map"` engine or motor reads).
     Map(map::MapArgs),
+    /// Model coefficients from measured data: Willans engine or motor
+    /// coefficients from a map, road-load A, B, C from a coast-down log.
+    Fit(fit::FitArgs),
     /// Sweep the vehicle file's `[sweep]` grid into a Pareto front (the main job).
     Sweep(sweep::SweepArgs),
     /// Merge the outputs of `sweep --shard K/N` into the front of their union.
@@ -50,6 +55,7 @@ pub fn main() -> ExitCode {
         Command::Wheels(a) => wheels::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Map(a) => map::run(&a),
+        Command::Fit(a) => fit::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Merge(a) => sweep::merge(&a),
     }

@@ -10,12 +10,16 @@
 //! capability the hybrid's ECMS uses for its exact closed-form candidates;
 //! solvers fall back to searching torques where it is absent.
 //!
-//! Models: [`WillansEngine`] (MODEL.md §5). Vehicle files load an
-//! [`EngineModel`], the closed set of models a file can name; code may
-//! implement [`Engine`] for its own model and use it in any powertrain.
+//! Models: [`WillansEngine`] (MODEL.md §5) and [`MapEngine`] (a measured
+//! fuel map, scaled by displacement as §5 scales the Willans family).
+//! Vehicle files load an [`EngineModel`], the closed set of models a file
+//! can name; code may implement [`Engine`] for its own model and use it in
+//! any powertrain.
 
+mod map;
 mod willans;
 
+pub use map::{MapEngine, MapEngineParams, MapSpeedPoint};
 pub use willans::{WillansEngine, WillansParams};
 
 /// An engine seen from its crankshaft.
@@ -215,39 +219,65 @@ pub fn argmax(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 pub enum EngineModel {
     /// The Willans model (MODEL.md §5), the default.
     Willans(WillansEngine),
+    /// A measured fuel map (`model = "map"`).
+    Map(MapEngine),
+}
+
+/// An [`EngineModel`] at one crank speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ModelPoint<'a> {
+    /// A Willans engine's point.
+    Willans(SpeedPoint),
+    /// A map engine's point.
+    Map(MapSpeedPoint<'a>),
+}
+
+impl EngineAtSpeed for ModelPoint<'_> {
+    #[inline(always)]
+    fn speed_radps(&self) -> f64 {
+        each_model!(ModelPoint, self, p => p.speed_radps())
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self) -> f64 {
+        each_model!(ModelPoint, self, p => p.max_torque_nm())
+    }
+
+    #[inline(always)]
+    fn fuel_power_w(&self, torque_nm: f64) -> f64 {
+        each_model!(ModelPoint, self, p => p.fuel_power_w(torque_nm))
+    }
+
+    #[inline(always)]
+    fn fuel_line(&self) -> Option<FuelLine> {
+        each_model!(ModelPoint, self, p => p.fuel_line())
+    }
 }
 
 impl Engine for EngineModel {
-    type AtSpeed<'a> = SpeedPoint;
+    type AtSpeed<'a> = ModelPoint<'a>;
 
     #[inline(always)]
-    fn at_speed(&self, speed_radps: f64) -> SpeedPoint {
+    fn at_speed(&self, speed_radps: f64) -> ModelPoint<'_> {
         match self {
-            EngineModel::Willans(e) => e.at_speed(speed_radps),
+            EngineModel::Willans(e) => ModelPoint::Willans(e.at_speed(speed_radps)),
+            EngineModel::Map(e) => ModelPoint::Map(e.at_speed(speed_radps)),
         }
     }
 
     fn idle_speed_radps(&self) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.idle_speed_radps(),
-        }
+        each_model!(EngineModel, self, e => e.idle_speed_radps())
     }
 
     fn max_speed_radps(&self) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.max_speed_radps(),
-        }
+        each_model!(EngineModel, self, e => e.max_speed_radps())
     }
 
     fn mass_kg(&self) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.mass_kg(),
-        }
+        each_model!(EngineModel, self, e => e.mass_kg())
     }
 
     fn peaks(&self) -> EnginePeaks {
-        match self {
-            EngineModel::Willans(e) => e.peaks(),
-        }
+        each_model!(EngineModel, self, e => e.peaks())
     }
 }

@@ -3,6 +3,17 @@
 //! engines, electric machines, batteries, transmissions, and the fuel.
 //! Constructors take values; reading files is the loader's job (`config`).
 
+/// Applies `$f` to the value inside one of the model enums, whose variants
+/// are `Willans` and `Map` (engines, motors and their at-speed points).
+macro_rules! each_model {
+    ($enum:ident, $value:expr, $m:ident => $f:expr) => {
+        match $value {
+            $enum::Willans($m) => $f,
+            $enum::Map($m) => $f,
+        }
+    };
+}
+
 pub mod battery;
 pub mod engine;
 pub mod fuel;

@@ -9,11 +9,14 @@
 //! Willans model), [`MotorAtSpeed::lines`] returns the branches — a
 //! capability the hybrid's ECMS uses for its closed-form candidates.
 //!
-//! Models: [`WillansMotor`] (MODEL.md §12). Vehicle files load a
-//! [`MotorModel`]; code may implement [`Motor`] for its own model.
+//! Models: [`WillansMotor`] (MODEL.md §12) and [`MapMotor`] (a measured
+//! map, scaled by power as §12 scales the Willans machine). Vehicle files
+//! load a [`MotorModel`]; code may implement [`Motor`] for its own model.
 
+mod map;
 mod willans;
 
+pub use map::{envelope_peak_power_w, MapMotor, MapMotorParams, MapMotorPoint};
 pub use willans::{WillansMotor, WillansMotorParams};
 
 /// An electric machine seen from its shaft and its DC bus.
@@ -212,46 +215,75 @@ pub struct EfficiencyPoint {
 pub enum MotorModel {
     /// The Willans model (MODEL.md §12), the default.
     Willans(WillansMotor),
+    /// A measured map (`model = "map"`).
+    Map(MapMotor),
+}
+
+/// A [`MotorModel`] at one shaft speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MotorPoint<'a> {
+    /// A Willans machine's speed line.
+    Willans(MotorSpeedLine),
+    /// A map machine's point.
+    Map(MapMotorPoint<'a>),
+}
+
+impl MotorAtSpeed for MotorPoint<'_> {
+    #[inline(always)]
+    fn speed_radps(&self) -> f64 {
+        each_model!(MotorPoint, self, p => p.speed_radps())
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self) -> f64 {
+        each_model!(MotorPoint, self, p => p.max_torque_nm())
+    }
+
+    #[inline(always)]
+    fn electrical_power_w(&self, torque_nm: f64) -> f64 {
+        each_model!(MotorPoint, self, p => p.electrical_power_w(torque_nm))
+    }
+
+    #[inline(always)]
+    fn torque_for_power_nm(&self, power_w: f64) -> f64 {
+        each_model!(MotorPoint, self, p => p.torque_for_power_nm(power_w))
+    }
+
+    #[inline(always)]
+    fn lines(&self) -> Option<MotorLines> {
+        each_model!(MotorPoint, self, p => p.lines())
+    }
 }
 
 impl Motor for MotorModel {
-    type AtSpeed<'a> = MotorSpeedLine;
+    type AtSpeed<'a> = MotorPoint<'a>;
 
     #[inline(always)]
-    fn at_speed(&self, speed_radps: f64) -> MotorSpeedLine {
+    fn at_speed(&self, speed_radps: f64) -> MotorPoint<'_> {
         match self {
-            MotorModel::Willans(m) => m.at_speed(speed_radps),
+            MotorModel::Willans(m) => MotorPoint::Willans(m.at_speed(speed_radps)),
+            MotorModel::Map(m) => MotorPoint::Map(m.at_speed(speed_radps)),
         }
     }
 
     #[inline]
     fn max_torque_nm(&self, speed_radps: f64) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.max_torque_nm(speed_radps),
-        }
+        each_model!(MotorModel, self, m => m.max_torque_nm(speed_radps))
     }
 
     fn max_speed_radps(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.max_speed_radps(),
-        }
+        each_model!(MotorModel, self, m => m.max_speed_radps())
     }
 
     fn peak_torque_nm(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.peak_torque_nm(),
-        }
+        each_model!(MotorModel, self, m => m.peak_torque_nm())
     }
 
     fn peak_power_w(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.peak_power_w(),
-        }
+        each_model!(MotorModel, self, m => m.peak_power_w())
     }
 
     fn mass_kg(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.mass_kg(),
-        }
+        each_model!(MotorModel, self, m => m.mass_kg())
     }
 }

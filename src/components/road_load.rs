@@ -1,15 +1,14 @@
 //! Road load of a glider (MODEL.md §3).
 //!
-//! F = m·(1+δ)·a + m·g·(C_rr·cos θ + sin θ) + ½·ρ·C_dA·v̄², P = F·v̄, with
-//! rolling resistance only while v̄ > 0. F is affine in the mass, so a cycle's
+//! F = m·(1+δ)·a + m·g·(C_rr·cos θ + sin θ) + B·v̄ + C·v̄², P = F·v̄, with
+//! rolling resistance only while v̄ > 0; C = ½·ρ·C_dA and B = 0 for a glider
+//! given by its physical parameters, A = C_rr·m_cd·g, B and C from a
+//! coast-down (the loader, `config`, turns either form into a [`Glider`]). F is affine in the mass, so a cycle's
 //! per-step terms are precomputed once ([`CycleForces`]) and a design with
 //! another mass costs one multiply-add per step.
 
 use std::sync::Arc;
 
-use serde::Deserialize;
-
-use crate::error::{require_in_range, require_non_negative, require_positive, Result};
 use crate::kinematics::{Kinematics, Step, StepKind};
 
 /// Force of a step as an affine function of the vehicle mass:
@@ -69,49 +68,32 @@ pub trait RoadLoad {
     fn wheel_radius_m(&self) -> f64;
 }
 
-/// The glider: body, chassis and occupants, without powertrain (the
-/// `[glider]` table of a vehicle file).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The glider: body, chassis and occupants, without powertrain, with its
+/// resistance to motion F = m·g·(C_rr·cos θ + sin θ) + B·v̄ + C·v̄² (+ inertia).
+///
+/// Built by the vehicle-file loader from either form of `[glider]`: the
+/// physical one (C_rr, and C = ½·ρ·C_dA, B = 0) or a coast-down's A, B, C
+/// (C_rr = A/(m_cd·g) at the coast-down's test mass m_cd, so that A carries
+/// over to other test masses and to grades as a rolling force; B and C do
+/// not depend on the mass).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Glider {
     /// Glider mass incl. two occupants, kg.
     pub mass_kg: f64,
     /// Gross vehicle weight rating, kg.
     pub gvwr_kg: f64,
-    /// Drag area C_d·A, m².
-    pub cda_m2: f64,
     /// Rolling-resistance coefficient C_rr.
     pub crr: f64,
-    /// Air density ρ, kg/m³.
-    #[serde(default = "default_air_density_kg_per_m3")]
-    pub air_density_kg_per_m3: f64,
+    /// Speed-proportional resistance B, N per m/s.
+    pub linear_n_per_mps: f64,
+    /// Resistance per speed squared C (aerodynamic, ½·ρ·C_dA), N per (m/s)².
+    pub quadratic_n_per_mps2: f64,
     /// Wheel radius r_w, m.
     pub wheel_radius_m: f64,
     /// Gravitational acceleration g, m/s².
-    #[serde(default = "default_gravity_mps2")]
     pub gravity_mps2: f64,
     /// Rotating-mass factor δ (inertia of wheels and driveline over m).
-    #[serde(default)]
     pub rotating_mass_factor: f64,
-}
-
-impl Glider {
-    /// Force terms with a gravity factor `slope` = C_rr·cos θ + sin θ.
-    #[inline]
-    fn terms(&self, speed_mps: f64, slope: f64) -> ForceTerms {
-        ForceTerms {
-            per_kg_n: self.gravity_mps2 * slope,
-            fixed_n: 0.5 * self.air_density_kg_per_m3 * self.cda_m2 * speed_mps * speed_mps,
-        }
-    }
-}
-
-fn default_air_density_kg_per_m3() -> f64 {
-    Glider::DEFAULT_AIR_DENSITY_KG_PER_M3
-}
-
-fn default_gravity_mps2() -> f64 {
-    Glider::DEFAULT_GRAVITY_MPS2
 }
 
 impl Glider {
@@ -120,17 +102,14 @@ impl Glider {
     /// Default air density, kg/m³.
     pub const DEFAULT_AIR_DENSITY_KG_PER_M3: f64 = 1.2;
 
-    /// Checks every parameter's range; field names are those of `[glider]`.
-    pub fn validate(&self) -> Result<()> {
-        require_positive("glider.mass_kg", self.mass_kg)?;
-        require_positive("glider.gvwr_kg", self.gvwr_kg)?;
-        require_positive("glider.cda_m2", self.cda_m2)?;
-        require_in_range("glider.crr", self.crr, 0.0, 1.0)?;
-        require_positive("glider.air_density_kg_per_m3", self.air_density_kg_per_m3)?;
-        require_positive("glider.wheel_radius_m", self.wheel_radius_m)?;
-        require_positive("glider.gravity_mps2", self.gravity_mps2)?;
-        require_non_negative("glider.rotating_mass_factor", self.rotating_mass_factor)?;
-        Ok(())
+    /// Force terms with a gravity factor `slope` = C_rr·cos θ + sin θ.
+    #[inline]
+    fn terms(&self, speed_mps: f64, slope: f64) -> ForceTerms {
+        ForceTerms {
+            per_kg_n: self.gravity_mps2 * slope,
+            fixed_n: self.quadratic_n_per_mps2 * speed_mps * speed_mps
+                + self.linear_n_per_mps * speed_mps,
+        }
     }
 }
 
@@ -152,7 +131,7 @@ impl RoadLoad for Glider {
         self.terms(speed_mps, self.crr * cos_grade + sin_grade)
     }
 
-    /// Closed form: C_rr·cos θ + sin θ = A with A = (F − ½ρC_dA·V²)/(m·g)
+    /// Closed form: C_rr·cos θ + sin θ = A with A = (F − B·V − C·V²)/(m·g)
     /// gives θ = asin(A/√(1+C_rr²)) − atan(C_rr).
     fn gradeability(&self, mass_kg: f64, speed_mps: f64, tractive_force_n: f64) -> f64 {
         let aero_n = self.terms(speed_mps, 0.0).fixed_n;
@@ -228,9 +207,9 @@ mod tests {
         Glider {
             mass_kg: 1500.0,
             gvwr_kg: 2000.0,
-            cda_m2: 0.75,
             crr: 0.009,
-            air_density_kg_per_m3: 1.26,
+            linear_n_per_mps: 0.0,
+            quadratic_n_per_mps2: 0.5 * 1.26 * 0.75,
             wheel_radius_m: 0.348,
             gravity_mps2: 9.81,
             rotating_mass_factor: 0.0,
@@ -275,24 +254,17 @@ mod tests {
     }
 
     #[test]
-    fn validation_names_the_key() {
-        let bad = Glider {
-            crr: 1.5,
+    fn the_linear_term_adds_to_the_drag() {
+        let g = Glider {
+            linear_n_per_mps: 3.0,
             ..ecocar()
         };
-        assert!(bad
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .starts_with("glider.crr:"));
-        let bad = Glider {
-            mass_kg: -1.0,
-            ..ecocar()
-        };
-        assert!(bad
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .starts_with("glider.mass_kg:"));
+        let terms = g.steady_terms(10.0, 0.0, 1.0);
+        assert!((terms.fixed_n - (0.4725 * 100.0 + 30.0)).abs() < 1e-9);
+        let angle = 0.1f64.atan();
+        let force = g
+            .moving_terms(10.0, angle.sin(), angle.cos())
+            .force_n(1600.0);
+        assert!((g.gradeability(1600.0, 10.0, force) - 0.1).abs() < 1e-12);
     }
 }

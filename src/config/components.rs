@@ -1,198 +1,23 @@
-//! The component tables of a vehicle file, as written (`[engine]`,
-//! `[motor]`, `[transmission]`, `[battery]` with its cell), and how each
-//! builds its runtime model: unit conversions from the file's units (L, mm,
-//! rpm, bar, mΩ), the engine family's displacement scaling (MODEL.md §5),
-//! the machine's power scaling (§12), the pack layout (§11). Cell files are
-//! read here.
+//! The component tables of a vehicle file, as written (`[engine]` and
+//! `[motor]` in their own modules, re-exported here; `[transmission]`,
+//! `[battery]` with its cell), and how each builds its runtime model: unit
+//! conversions from the file's units (L, mm, rpm, bar, mΩ), the engine
+//! family's displacement scaling (MODEL.md §5), the machine's power scaling
+//! (§12), the pack layout (§11). Cell files are read here.
 
-use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use serde::de::{self, MapAccess, Visitor};
-use serde::{Deserialize, Deserializer};
+use serde::Deserialize;
 
+pub use super::engine::{EngineSpec, ReferenceEngineSpec};
+use super::measured::{Source, SourceData};
+pub use super::motor::MotorSpec;
 use crate::components::battery::{Cell, CellPack, CellParams, PackMassModel};
-use crate::components::engine::{Engine, WillansEngine, WillansParams};
-use crate::components::motor::{WillansMotor, WillansMotorParams};
-use crate::components::polynomial::Polynomial;
 use crate::components::transmission::Gearbox;
-use crate::error::{require_positive, Error, Result};
-use crate::units::{M3_PER_L, PA_PER_BAR, RADPS_PER_RPM};
+use crate::error::{Error, Result};
 
 /// The shipped A123 AMP20-class cell file (`vehicles/cells/a123_amp20.toml`).
 pub const A123_AMP20_TOML: &str = include_str!("../../vehicles/cells/a123_amp20.toml");
-
-/// The engine the coefficients belong to (`[engine.reference]`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReferenceEngineSpec {
-    /// Reference displacement, L.
-    pub displacement_l: f64,
-    /// Reference stroke, mm.
-    pub stroke_mm: f64,
-    /// Reference redline, rpm.
-    pub redline_rpm: f64,
-    /// Reference mass, kg.
-    pub mass_kg: f64,
-}
-
-/// The `[engine]` table of a vehicle file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EngineSpec {
-    /// The geometry the coefficients belong to.
-    pub reference: ReferenceEngineSpec,
-    /// Displacement of this engine, L (default: the reference's).
-    pub displacement_l: Option<f64>,
-    /// Stroke, mm (default: scaled from the reference by the cube root).
-    pub stroke_mm: Option<f64>,
-    /// Redline, rpm (default: the reference's maximum mean piston speed).
-    pub redline_rpm: Option<f64>,
-    /// Mass, kg (default: the reference's mass per displacement).
-    pub mass_kg: Option<f64>,
-    /// Idle speed, rpm.
-    pub idle_rpm: f64,
-    /// Maximum fuel mean effective pressure p_ma,max, bar.
-    pub pma_max_bar: f64,
-    /// Declared peak-torque cap, N·m.
-    pub peak_torque_nm: Option<f64>,
-    /// Clutch launch speed, rpm (default: the speed of peak torque).
-    pub launch_rpm: Option<f64>,
-    /// e(c_m) coefficients, constant term first (c_m in m/s).
-    pub e: Vec<f64>,
-    /// p_loss(c_m) coefficients in bar, constant term first (c_m in m/s).
-    pub p_loss_bar: Vec<f64>,
-    /// Mechanical accessory load on the engine, W.
-    #[serde(default)]
-    pub accessory_w: f64,
-}
-
-impl EngineSpec {
-    /// Builds the (possibly scaled) engine of this table (MODEL.md §5).
-    pub fn build(&self) -> Result<WillansEngine> {
-        let r = &self.reference;
-        require_positive("engine.reference.displacement_l", r.displacement_l)?;
-        require_positive("engine.reference.stroke_mm", r.stroke_mm)?;
-        require_positive("engine.reference.redline_rpm", r.redline_rpm)?;
-        require_positive("engine.reference.mass_kg", r.mass_kg)?;
-        let displacement_l = self.displacement_l.unwrap_or(r.displacement_l);
-        require_positive("engine.displacement_l", displacement_l)?;
-        let stroke_mm = self
-            .stroke_mm
-            .unwrap_or_else(|| r.stroke_mm * (displacement_l / r.displacement_l).cbrt());
-        let redline_rpm = self
-            .redline_rpm
-            .unwrap_or_else(|| r.redline_rpm * r.stroke_mm / stroke_mm);
-        let mass_kg = self
-            .mass_kg
-            .unwrap_or_else(|| displacement_l * r.mass_kg / r.displacement_l);
-        let bar_to_pa: Vec<f64> = self.p_loss_bar.iter().map(|c| c * PA_PER_BAR).collect();
-        WillansEngine::new(WillansParams {
-            displacement_m3: displacement_l * M3_PER_L,
-            stroke_m: stroke_mm / 1000.0,
-            idle_speed_radps: self.idle_rpm * RADPS_PER_RPM,
-            max_speed_radps: redline_rpm * RADPS_PER_RPM,
-            pma_max_pa: self.pma_max_bar * PA_PER_BAR,
-            torque_cap_nm: self.peak_torque_nm.unwrap_or(f64::INFINITY),
-            e: Polynomial::new("engine.e", self.e.clone())?,
-            p_loss_pa: Polynomial::new("engine.p_loss_bar", bar_to_pa)?,
-            mass_kg,
-        })
-    }
-
-    /// Launch speed ω_launch for `engine`, rad/s (given, else peak-torque speed).
-    pub fn launch_speed_radps(&self, engine: &impl Engine) -> Result<f64> {
-        match self.launch_rpm {
-            None => Ok(engine.peaks().torque_speed_radps),
-            Some(rpm) => {
-                let w = rpm * RADPS_PER_RPM;
-                if w >= engine.idle_speed_radps() && w <= engine.max_speed_radps() {
-                    Ok(w)
-                } else {
-                    Err(Error::invalid(
-                        "engine.launch_rpm",
-                        format!("{rpm} rpm is outside idle..redline"),
-                    ))
-                }
-            }
-        }
-    }
-}
-
-/// The `[motor]` table of a vehicle file, as written.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MotorSpec {
-    /// Peak torque of the reference machine, N·m.
-    pub peak_torque_nm: f64,
-    /// Peak power of the reference machine, W.
-    pub peak_power_w: f64,
-    /// Maximum speed, rpm (the fits' range; kept when scaling).
-    pub max_rpm: f64,
-    /// Rotor volume V_r of the reference machine, m³.
-    pub rotor_volume_m3: f64,
-    /// Rotor radius r_m, m (kept when scaling).
-    pub rotor_radius_m: f64,
-    /// e(c_m) coefficients, constant term first (c_m in m/s).
-    pub e: Vec<f64>,
-    /// p_loss(c_m) coefficients in Pa, constant term first (c_m in m/s).
-    pub p_loss_pa: Vec<f64>,
-    /// Factor on T_peak, P_peak and V_r (default 1).
-    #[serde(default = "default_power_scale")]
-    pub power_scale: f64,
-    /// Mass of the (scaled) machine incl. inverter, kg; default from the
-    /// specific power.
-    #[serde(default)]
-    pub mass_kg: Option<f64>,
-    /// Specific power incl. inverter, W/kg (default 1400).
-    #[serde(default)]
-    pub specific_power_w_per_kg: Option<f64>,
-}
-
-fn default_power_scale() -> f64 {
-    1.0
-}
-
-impl MotorSpec {
-    /// Default specific power incl. inverter, W/kg (MODEL.md §12).
-    pub const DEFAULT_SPECIFIC_POWER_W_PER_KG: f64 = 1400.0;
-
-    /// Validates the table and builds the (scaled) machine; errors name
-    /// `motor.<key>`.
-    pub fn build(&self) -> Result<WillansMotor> {
-        require_positive("motor.peak_torque_nm", self.peak_torque_nm)?;
-        require_positive("motor.peak_power_w", self.peak_power_w)?;
-        require_positive("motor.max_rpm", self.max_rpm)?;
-        require_positive("motor.rotor_volume_m3", self.rotor_volume_m3)?;
-        require_positive("motor.rotor_radius_m", self.rotor_radius_m)?;
-        require_positive("motor.power_scale", self.power_scale)?;
-        let e = Polynomial::new("motor.e", self.e.clone())?;
-        let p_loss_pa = Polynomial::new("motor.p_loss_pa", self.p_loss_pa.clone())?;
-        let peak_power_w = self.peak_power_w * self.power_scale;
-        WillansMotor::new(WillansMotorParams {
-            peak_torque_nm: self.peak_torque_nm * self.power_scale,
-            peak_power_w,
-            max_speed_radps: self.max_rpm * RADPS_PER_RPM,
-            rotor_volume_m3: self.rotor_volume_m3 * self.power_scale,
-            rotor_radius_m: self.rotor_radius_m,
-            e,
-            p_loss_pa,
-            mass_kg: self.mass_kg(peak_power_w)?,
-        })
-    }
-
-    fn mass_kg(&self, peak_power_w: f64) -> Result<f64> {
-        if let Some(mass_kg) = self.mass_kg {
-            require_positive("motor.mass_kg", mass_kg)?;
-            return Ok(mass_kg);
-        }
-        let specific = self
-            .specific_power_w_per_kg
-            .unwrap_or(Self::DEFAULT_SPECIFIC_POWER_W_PER_KG);
-        require_positive("motor.specific_power_w_per_kg", specific)?;
-        Ok(peak_power_w / specific)
-    }
-}
 
 /// The `[transmission]` table: `gears` + `final_drive` for a stepped gearbox,
 /// or `ratio` for a single reduction.
@@ -309,7 +134,7 @@ impl BatterySpec {
     /// `battery.<key>` or `battery.cell.<key>`.
     pub fn build(&self, base_dir: Option<&Path>) -> Result<CellPack> {
         self.check_soc_window()?;
-        let cell = self.cell.build(base_dir)?;
+        let cell = self.cell.cell(base_dir)?;
         let defaults = PackMassModel::default();
         let mass_model = PackMassModel {
             module_mass_per_cell_kg: self
@@ -395,73 +220,33 @@ impl CellSpec {
     }
 }
 
+impl SourceData for CellSpec {
+    const WHAT: &'static str = "cell";
+}
+
 /// Where a pack's cell comes from: a cell file (a path string, relative to
 /// the vehicle file's directory) or an inline table.
-#[derive(Debug, Clone, PartialEq)]
-pub enum CellSource {
-    /// A cell TOML file.
-    File(PathBuf),
-    /// The cell's keys given inline.
-    Inline(CellSpec),
-}
-
-impl<'de> Deserialize<'de> for CellSource {
-    // Hand-written rather than `#[serde(untagged)]`: an untagged enum reports
-    // only "did not match any variant", losing the bad key of an inline table.
-    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct SourceVisitor;
-
-        impl<'de> Visitor<'de> for SourceVisitor {
-            type Value = CellSource;
-
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a cell file path or an inline cell table")
-            }
-
-            fn visit_str<E: de::Error>(self, path: &str) -> Result<CellSource, E> {
-                Ok(CellSource::File(PathBuf::from(path)))
-            }
-
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<CellSource, A::Error> {
-                let deserializer = de::value::MapAccessDeserializer::new(map);
-                CellSpec::deserialize(deserializer).map(CellSource::Inline)
-            }
-        }
-
-        deserializer.deserialize_any(SourceVisitor)
-    }
-}
+pub type CellSource = Source<CellSpec>;
 
 impl CellSource {
     /// The validated cell; a file is read relative to `base_dir` (`None`:
     /// only an absolute path is allowed) and its errors are reported in
     /// that file.
-    pub fn build(&self, base_dir: Option<&Path>) -> Result<Cell> {
-        let path = match (self, base_dir) {
-            (CellSource::Inline(spec), _) => return spec.build(),
-            (CellSource::File(path), Some(dir)) => dir.join(path),
-            (CellSource::File(path), None) if path.is_absolute() => path.clone(),
-            (CellSource::File(path), None) => {
-                return Err(Error::invalid(
-                    "battery.cell",
-                    format!(
-                        "the relative cell path {} has no vehicle file to be relative to: \
-                         give an absolute path or the cell's table inline",
-                        path.display()
-                    ),
-                ))
-            }
-        };
-        let shown = path.display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            Error::invalid(
-                "battery.cell",
-                format!("cannot read cell file {shown}: {e}"),
-            )
-        })?;
-        let spec = CellSpec::from_toml(&text).map_err(|e| in_cell_table(e).in_file(&shown))?;
-        spec.build().map_err(|e| e.in_file(shown))
+    pub fn cell(&self, base_dir: Option<&Path>) -> Result<Cell> {
+        self.build("battery.cell", base_dir, read_cell_file, CellSpec::build)
     }
+}
+
+/// Reads and parses a cell file; errors name the file.
+fn read_cell_file(path: &Path) -> Result<CellSpec> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Error::invalid(
+            "battery.cell",
+            format!("cannot read cell file {shown}: {e}"),
+        )
+    })?;
+    CellSpec::from_toml(&text).map_err(|e| in_cell_table(e).in_file(shown))
 }
 
 /// Names a cell file's key as `battery.cell.<key>`.
@@ -480,176 +265,6 @@ fn in_cell_table(error: Error) -> Error {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::components::engine::Engine;
-    use crate::components::motor::Motor;
-
-    /// The Honda R18A on the §5 reference coefficients.
-    pub(crate) fn r18a_spec() -> EngineSpec {
-        EngineSpec {
-            reference: ReferenceEngineSpec {
-                displacement_l: 1.799,
-                stroke_mm: 87.3,
-                redline_rpm: 6700.0,
-                mass_kg: 101.0,
-            },
-            displacement_l: None,
-            stroke_mm: None,
-            redline_rpm: None,
-            mass_kg: None,
-            idle_rpm: 750.0,
-            pma_max_bar: 32.8,
-            peak_torque_nm: None,
-            launch_rpm: None,
-            e: vec![0.361, 0.00999, -0.00019],
-            p_loss_bar: vec![1.0409, 0.0926, 0.0049],
-            accessory_w: 8000.0,
-        }
-    }
-
-    fn rel(a: f64, b: f64) -> f64 {
-        ((a - b) / b).abs()
-    }
-
-    #[test]
-    fn scaling_follows_the_family_rules() {
-        let spec = EngineSpec {
-            displacement_l: Some(1.595),
-            ..r18a_spec()
-        };
-        let engine = spec.build().unwrap();
-        assert!(
-            rel(engine.stroke_m() * 1000.0, 83.867) < 1e-4,
-            "{}",
-            engine.stroke_m()
-        );
-        assert!(rel(engine.max_speed_radps() / RADPS_PER_RPM, 6974.3) < 1e-5);
-        assert!(rel(engine.mass_kg(), 89.547) < 1e-5);
-    }
-
-    #[test]
-    fn bad_engine_inputs_name_the_key() {
-        let redline = EngineSpec {
-            redline_rpm: Some(700.0),
-            ..r18a_spec()
-        };
-        let err = redline.build().unwrap_err().to_string();
-        assert!(
-            err.starts_with("engine.redline_rpm: redline 700 rpm must be above idle 750 rpm"),
-            "{err}"
-        );
-        let e = EngineSpec {
-            e: vec![0.0],
-            ..r18a_spec()
-        };
-        assert!(e
-            .build()
-            .unwrap_err()
-            .to_string()
-            .starts_with("engine.e: e(c_m) must lie in (0, 1)"));
-        let empty = EngineSpec {
-            e: vec![],
-            ..r18a_spec()
-        };
-        assert!(empty
-            .build()
-            .unwrap_err()
-            .to_string()
-            .starts_with("engine.e:"));
-    }
-
-    /// The Bosch IMG of MODEL.md §12 (study data), for tests.
-    pub(crate) fn bosch_img_spec() -> MotorSpec {
-        MotorSpec {
-            peak_torque_nm: 337.0,
-            peak_power_w: 73_000.0,
-            max_rpm: 7000.0,
-            rotor_volume_m3: 0.005665,
-            rotor_radius_m: 0.135,
-            e: vec![0.749, 0.0036, 1.6711e-6, -4.7293e-7, 2.6756e-9],
-            p_loss_pa: vec![13.5429, -2.1246, 0.1051, -3.6401e-4, -2.8643e-6],
-            power_scale: 1.0,
-            mass_kg: None,
-            specific_power_w_per_kg: None,
-        }
-    }
-
-    fn bosch_img() -> WillansMotor {
-        bosch_img_spec().build().unwrap()
-    }
-    #[test]
-    fn scaling_doubles_torque_power_rotor_volume_and_mass() {
-        let base = bosch_img();
-        let doubled = MotorSpec {
-            power_scale: 2.0,
-            ..bosch_img_spec()
-        }
-        .build()
-        .unwrap();
-        assert!((base.mass_kg() - 73_000.0 / 1400.0).abs() < 1e-12);
-        assert!((base.mass_kg() - 52.143).abs() < 1e-3);
-        assert!((doubled.peak_torque_nm() - 2.0 * base.peak_torque_nm()).abs() < 1e-9);
-        assert!((doubled.peak_power_w() - 2.0 * base.peak_power_w()).abs() < 1e-9);
-        assert!((doubled.rotor_volume_m3() - 2.0 * base.rotor_volume_m3()).abs() < 1e-15);
-        assert!((doubled.mass_kg() - 2.0 * base.mass_kg()).abs() < 1e-9);
-        assert_eq!(doubled.max_speed_radps(), base.max_speed_radps());
-        let (p1, p2) = (
-            base.electrical_power_w(400.0, 120.0),
-            doubled.electrical_power_w(400.0, 240.0),
-        );
-        assert!((p2 - 2.0 * p1).abs() < 1e-9 * p1);
-        assert!(
-            (doubled.peak_efficiency().efficiency - base.peak_efficiency().efficiency).abs()
-                < 1e-12
-        );
-    }
-
-    #[test]
-    fn a_given_mass_wins_and_specific_power_sets_the_default() {
-        let given = MotorSpec {
-            mass_kg: Some(40.0),
-            specific_power_w_per_kg: Some(2000.0),
-            ..bosch_img_spec()
-        };
-        assert_eq!(given.build().unwrap().mass_kg(), 40.0);
-        let specific = MotorSpec {
-            specific_power_w_per_kg: Some(2000.0),
-            ..bosch_img_spec()
-        };
-        assert!((specific.build().unwrap().mass_kg() - 36.5).abs() < 1e-12);
-    }
-
-    #[test]
-    fn bad_motor_inputs_name_the_key() {
-        let field_of = |spec: MotorSpec| {
-            let err = spec.build().unwrap_err().to_string();
-            err.split(':').next().unwrap().to_string()
-        };
-        let bad = |f: fn(&mut MotorSpec)| {
-            let mut spec = bosch_img_spec();
-            f(&mut spec);
-            field_of(spec)
-        };
-        assert_eq!(bad(|s| s.peak_torque_nm = 0.0), "motor.peak_torque_nm");
-        assert_eq!(bad(|s| s.max_rpm = f64::NAN), "motor.max_rpm");
-        assert_eq!(bad(|s| s.power_scale = -1.0), "motor.power_scale");
-        assert_eq!(bad(|s| s.mass_kg = Some(0.0)), "motor.mass_kg");
-        assert_eq!(bad(|s| s.p_loss_pa = vec![]), "motor.p_loss_pa");
-        // e = 0.5 − 0.01·c_m turns negative below c_m,max ≈ 99 m/s.
-        assert_eq!(bad(|s| s.e = vec![0.5, -0.01]), "motor.e");
-        assert_eq!(bad(|s| s.e = vec![1.05]), "motor.e");
-    }
-
-    #[test]
-    fn spec_parses_with_defaults_and_rejects_unknown_keys() {
-        let text = "peak_torque_nm = 337.0\npeak_power_w = 73000.0\nmax_rpm = 7000.0\n\
-                    rotor_volume_m3 = 0.005665\nrotor_radius_m = 0.135\n\
-                    e = [0.749, 0.0036, 1.6711e-6, -4.7293e-7, 2.6756e-9]\n\
-                    p_loss_pa = [13.5429, -2.1246, 0.1051, -3.6401e-4, -2.8643e-6]\n";
-        let spec: MotorSpec = toml::from_str(text).unwrap();
-        assert_eq!(spec, bosch_img_spec());
-        let unknown = format!("{text}torque_nm = 1.0\n");
-        assert!(toml::from_str::<MotorSpec>(&unknown).is_err());
-    }
 
     fn field_of(error: Error) -> String {
         match error {
@@ -746,17 +361,17 @@ pub(crate) mod tests {
     fn errors_in_a_cell_file_name_the_file_and_the_key() {
         let dir = tempfile::tempdir().unwrap();
         let source = CellSource::File("cell.toml".into());
-        let missing = source.build(Some(dir.path())).unwrap_err();
+        let missing = source.cell(Some(dir.path())).unwrap_err();
         assert_eq!(field_of(missing), "battery.cell");
         let broken = A123_AMP20_TOML.replace("max_voltage_v = 3.6", "max_voltage_v = 2.0");
         std::fs::write(dir.path().join("cell.toml"), broken).unwrap();
-        let err = source.build(Some(dir.path())).unwrap_err();
+        let err = source.cell(Some(dir.path())).unwrap_err();
         assert!(err.to_string().ends_with("cell.toml"), "{err}");
         assert_eq!(field_of(err), "battery.cell.min_voltage_v");
         let extra = format!("{A123_AMP20_TOML}\ncolour = \"blue\"\n");
         std::fs::write(dir.path().join("cell.toml"), extra).unwrap();
         assert_eq!(
-            field_of(source.build(Some(dir.path())).unwrap_err()),
+            field_of(source.cell(Some(dir.path())).unwrap_err()),
             "battery.cell.colour"
         );
     }

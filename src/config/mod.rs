@@ -13,6 +13,10 @@
 //! dotted paths a sweep varies to typed setters on the spec.
 
 pub mod components;
+pub mod engine;
+pub mod glider;
+pub mod measured;
+pub mod motor;
 pub mod parameters;
 pub mod vehicle;
 
@@ -91,7 +95,63 @@ fn load_chain(path: &Path, visiting: &mut Vec<PathBuf>) -> Result<toml::Table> {
 
 /// Dotted keys whose string values are file paths relative to the file that
 /// gives them.
-pub const PATH_KEYS: [&[&str]; 1] = [&["battery", "cell"]];
+pub const PATH_KEYS: [&[&str]; 5] = [
+    &["battery", "cell"],
+    &["engine", "fuel_map"],
+    &["engine", "full_load"],
+    &["motor", "efficiency_map"],
+    &["motor", "max_torque"],
+];
+
+/// Replaces the paths of a merged table's data files (cell, maps, curves;
+/// already resolved, as by [`load_table`]) by the files' contents, so that
+/// building the vehicle reads no file — a sweep builds one per design — and
+/// a hash of the table covers the data, not their paths.
+pub fn inline_files(table: &mut toml::Table) -> Result<()> {
+    use measured::{read_curve, read_grid, ENGINE_QUANTITIES, MOTOR_QUANTITIES};
+    inline_file(table, ["battery", "cell"], |path| {
+        load_table(path).map_err(|e| {
+            Error::invalid(
+                "battery.cell",
+                format!("cannot read cell file {}: {e}", path.display()),
+            )
+        })
+    })?;
+    inline_file(table, ["engine", "fuel_map"], |path| {
+        to_table(&read_grid(path, &ENGINE_QUANTITIES)?)
+    })?;
+    inline_file(table, ["engine", "full_load"], |path| {
+        to_table(&read_curve(path)?)
+    })?;
+    inline_file(table, ["motor", "efficiency_map"], |path| {
+        to_table(&read_grid(path, &MOTOR_QUANTITIES)?)
+    })?;
+    inline_file(table, ["motor", "max_torque"], |path| {
+        to_table(&read_curve(path)?)
+    })
+}
+
+/// Replaces the string at `[table_key, key]` by `read` of that path.
+fn inline_file(
+    table: &mut toml::Table,
+    [table_key, key]: [&str; 2],
+    read: impl FnOnce(&Path) -> Result<toml::Table>,
+) -> Result<()> {
+    let Some(toml::Value::Table(component)) = table.get_mut(table_key) else {
+        return Ok(());
+    };
+    let Some(toml::Value::String(path)) = component.get(key) else {
+        return Ok(());
+    };
+    let data = read(Path::new(path))?;
+    component.insert(key.into(), toml::Value::Table(data));
+    Ok(())
+}
+
+fn to_table(data: &impl serde::Serialize) -> Result<toml::Table> {
+    toml::Table::try_from(data)
+        .map_err(|e| Error::invalid("file", format!("cannot inline the data: {e}")))
+}
 
 /// Makes the relative paths under [`PATH_KEYS`] and the cycle files of
 /// `procedure.cycles` relative to `dir` instead, so that they survive merging
@@ -150,11 +210,15 @@ fn toml_error(text: &str, error: &toml::de::Error) -> Error {
 }
 
 /// Merges `overlay` over `base` key by key: tables recursively, any other
-/// value (arrays included) replaced.
+/// value (arrays included) replaced. A table whose `model` differs from the
+/// base table's (`willans` when absent) replaces it whole: the keys of one
+/// component model mean nothing to another.
 pub fn merge_into(base: &mut toml::Table, overlay: toml::Table) {
     for (key, value) in overlay {
         match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(base_table)), toml::Value::Table(overlay_table)) => {
+            (Some(toml::Value::Table(base_table)), toml::Value::Table(overlay_table))
+                if same_model(base_table, &overlay_table) =>
+            {
                 merge_into(base_table, overlay_table)
             }
             (_, value) => {
@@ -162,6 +226,16 @@ pub fn merge_into(base: &mut toml::Table, overlay: toml::Table) {
             }
         }
     }
+}
+
+/// Whether `overlay` keeps the component model of `base` (it names none,
+/// or the same).
+fn same_model(base: &toml::Table, overlay: &toml::Table) -> bool {
+    const KEY: &str = "model";
+    let default = toml::Value::String(measured::ModelKind::default().name().into());
+    overlay
+        .get(KEY)
+        .is_none_or(|model| model == base.get(KEY).unwrap_or(&default))
 }
 
 /// Deserialises a merged table into `T`, naming the dotted key on errors.
@@ -188,6 +262,23 @@ mod tests {
         assert_eq!(base["a"]["x"].as_integer(), Some(1));
         assert_eq!(base["a"]["y"].as_array().unwrap().len(), 1);
         assert_eq!(base["b"]["z"].as_integer(), Some(3));
+    }
+
+    #[test]
+    fn a_table_of_another_model_replaces_the_base_table() {
+        let mut base = parse_table("[engine]\ne = [1.0]\nidle_rpm = 750.0\n").unwrap();
+        merge_into(
+            &mut base,
+            parse_table("[engine]\nidle_rpm = 800.0\n").unwrap(),
+        );
+        assert!(base["engine"].get("e").is_some());
+        let map = "[engine]\nmodel = \"map\"\nidle_rpm = 700.0\n";
+        merge_into(&mut base, parse_table(map).unwrap());
+        assert!(base["engine"].get("e").is_none());
+        assert_eq!(base["engine"]["idle_rpm"].as_float(), Some(700.0));
+        let again = "[engine]\nmodel = \"map\"\nfuel_map = \"m.csv\"\n";
+        merge_into(&mut base, parse_table(again).unwrap());
+        assert_eq!(base["engine"]["idle_rpm"].as_float(), Some(700.0));
     }
 
     #[test]

@@ -68,16 +68,38 @@ fn inline_cell(spec: &mut VehicleSpec) -> Option<&mut super::components::CellSpe
     }
 }
 
+fn road_load(spec: &mut VehicleSpec) -> Option<&mut super::glider::RoadLoadSpec> {
+    spec.glider.road_load.as_mut()
+}
+
 /// Every settable field.
 pub const PARAMETERS: &[Parameter] = &[
     real!("glider.mass_kg", |s, v| s.glider.mass_kg = v),
     real!("glider.gvwr_kg", |s, v| s.glider.gvwr_kg = v),
-    real!("glider.cda_m2", |s, v| s.glider.cda_m2 = v),
-    real!("glider.crr", |s, v| s.glider.crr = v),
+    real!("glider.cda_m2", |s, v| s.glider.cda_m2 = Some(v)),
+    real!("glider.crr", |s, v| s.glider.crr = Some(v)),
     real!("glider.air_density_kg_per_m3", |s, v| s
         .glider
         .air_density_kg_per_m3 =
-        v),
+        Some(v)),
+    real!("glider.road_load.a_n", |s, v| road_load(s)?.a_n = Some(v)),
+    real!("glider.road_load.b_n_per_mps", |s, v| road_load(s)?
+        .b_n_per_mps =
+        Some(v)),
+    real!("glider.road_load.c_n_per_mps2", |s, v| road_load(s)?
+        .c_n_per_mps2 =
+        Some(v)),
+    real!("glider.road_load.a_lbf", |s, v| road_load(s)?.a_lbf =
+        Some(v)),
+    real!("glider.road_load.b_lbf_per_mph", |s, v| road_load(s)?
+        .b_lbf_per_mph =
+        Some(v)),
+    real!("glider.road_load.c_lbf_per_mph2", |s, v| road_load(s)?
+        .c_lbf_per_mph2 =
+        Some(v)),
+    real!("glider.road_load.test_mass_kg", |s, v| road_load(s)?
+        .test_mass_kg =
+        Some(v)),
     real!("glider.wheel_radius_m", |s, v| s.glider.wheel_radius_m = v),
     real!("glider.gravity_mps2", |s, v| s.glider.gravity_mps2 = v),
     real!("glider.rotating_mass_factor", |s, v| s
@@ -107,7 +129,7 @@ pub const PARAMETERS: &[Parameter] = &[
     real!("engine.pma_max_bar", |s, v| s
         .engine
         .as_mut()?
-        .pma_max_bar = v),
+        .pma_max_bar = Some(v)),
     real!("engine.peak_torque_nm", |s, v| s
         .engine
         .as_mut()?
@@ -119,6 +141,10 @@ pub const PARAMETERS: &[Parameter] = &[
         .engine
         .as_mut()?
         .accessory_w = v),
+    real!("engine.lhv_mj_per_kg", |s, v| s
+        .engine
+        .as_mut()?
+        .lhv_mj_per_kg = Some(v)),
     real!("engine.reference.displacement_l", |s, v| s
         .engine
         .as_mut()?
@@ -177,20 +203,21 @@ pub const PARAMETERS: &[Parameter] = &[
     real!("motor.peak_torque_nm", |s, v| s
         .motor
         .as_mut()?
-        .peak_torque_nm = v),
+        .peak_torque_nm = Some(v)),
     real!("motor.peak_power_w", |s, v| s
         .motor
         .as_mut()?
-        .peak_power_w = v),
-    real!("motor.max_rpm", |s, v| s.motor.as_mut()?.max_rpm = v),
+        .peak_power_w = Some(v)),
+    real!("motor.max_rpm", |s, v| s.motor.as_mut()?.max_rpm = Some(v)),
     real!("motor.rotor_volume_m3", |s, v| s
         .motor
         .as_mut()?
-        .rotor_volume_m3 = v),
+        .rotor_volume_m3 =
+        Some(v)),
     real!("motor.rotor_radius_m", |s, v| s
         .motor
         .as_mut()?
-        .rotor_radius_m = v),
+        .rotor_radius_m = Some(v)),
     real!("motor.power_scale", |s, v| s.motor.as_mut()?.power_scale =
         v),
     real!("motor.mass_kg", |s, v| s.motor.as_mut()?.mass_kg = Some(v)),

@@ -9,12 +9,11 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::components::{BatterySpec, EngineSpec, MotorSpec, TransmissionSpec};
+use super::glider::GliderSpec;
 use crate::components::battery::{BatteryModel, SocWindow};
 use crate::components::engine::EngineModel;
 use crate::components::fuel::Fuel;
-use crate::components::motor::MotorModel;
 use crate::components::transmission::Transmission;
-use crate::components::Glider;
 use crate::cycle::load_cycle;
 use crate::error::{require_non_negative, require_positive, Error, Result};
 use crate::powertrain::control::{ControlSettings, Strategy};
@@ -39,7 +38,7 @@ pub struct VehicleSpec {
     /// `[powertrain]`: the kind.
     pub powertrain: Option<PowertrainSpec>,
     /// `[glider]`.
-    pub glider: Glider,
+    pub glider: GliderSpec,
     /// `[simulation]`.
     #[serde(default)]
     pub simulation: Simulation,
@@ -497,7 +496,7 @@ impl VehicleSpec {
     /// file has no `name`; cell files are read relative to `base_dir`
     /// (`None`: only absolute paths are allowed).
     pub fn build(&self, default_name: &str, base_dir: Option<&Path>) -> Result<Vehicle> {
-        self.glider.validate()?;
+        let glider = self.glider.build()?;
         self.simulation.validate()?;
         require_non_negative("extra_mass_kg", self.extra_mass_kg)?;
         let fuel = self.fuel.clone().unwrap_or_default();
@@ -515,7 +514,7 @@ impl VehicleSpec {
             .clone()
             .unwrap_or_else(|| default_name.to_string());
         let r = &self.requirements;
-        let mut builder = Vehicle::builder(name, self.glider.clone())
+        let mut builder = Vehicle::builder(name, glider)
             .simulation(self.simulation.clone())
             .fuel(fuel)
             .procedure(procedure)
@@ -553,7 +552,11 @@ impl VehicleSpec {
                 let engine = engine
                     .as_ref()
                     .ok_or_else(|| Error::invalid("engine", "is missing"))?;
-                AnyPowertrain::Conventional(Box::new(self.conventional(engine, transmission)?))
+                AnyPowertrain::Conventional(Box::new(self.conventional(
+                    engine,
+                    transmission,
+                    base_dir,
+                )?))
             }
             PowertrainKind::Electric => {
                 let motor = motor
@@ -588,14 +591,15 @@ impl VehicleSpec {
         &self,
         engine_spec: &EngineSpec,
         transmission: &TransmissionSpec,
+        base_dir: Option<&Path>,
     ) -> Result<Conventional> {
-        let engine = engine_spec.build()?;
+        let engine = self.engine_model(engine_spec, base_dir)?;
         let gearbox = transmission.build()?;
         require_non_negative("engine.accessory_w", engine_spec.accessory_w)?;
         let s = &self.simulation;
         Ok(Conventional {
             launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
-            engine: EngineModel::Willans(engine),
+            engine,
             gearbox,
             accessory_w: engine_spec.accessory_w,
             control: ConventionalControl {
@@ -605,6 +609,16 @@ impl VehicleSpec {
                 min_in_gear_radps: s.min_rpm_in_gear_rpm * RADPS_PER_RPM,
             },
         })
+    }
+
+    /// The engine, a map engine's fuel flow at the `[fuel]` table's
+    /// heating value unless the engine gives its own.
+    fn engine_model(&self, spec: &EngineSpec, base_dir: Option<&Path>) -> Result<EngineModel> {
+        let lhv_mj_per_kg = self.fuel.as_ref().map_or_else(
+            || crate::components::fuel::Fuel::default().lhv_mj_per_kg,
+            |f| f.lhv_mj_per_kg,
+        );
+        spec.build(lhv_mj_per_kg, base_dir)
     }
 
     fn battery(&self, base_dir: Option<&Path>) -> Result<(BatteryModel, SocWindow)> {
@@ -634,7 +648,7 @@ impl VehicleSpec {
         }
         let (battery, window) = self.battery(base_dir)?;
         Ok(Electric {
-            motor: MotorModel::Willans(motor.build()?),
+            motor: motor.build(base_dir)?,
             reduction,
             battery,
             window,
@@ -650,7 +664,7 @@ impl VehicleSpec {
         electrical: &ElectricalSpec,
         base_dir: Option<&Path>,
     ) -> Result<Parallel> {
-        let engine = engine_spec.build()?;
+        let engine = self.engine_model(engine_spec, base_dir)?;
         if engine_spec.accessory_w != 0.0 {
             return Err(Error::invalid(
                 "engine.accessory_w",
@@ -661,8 +675,8 @@ impl VehicleSpec {
         let (hybrid, control) = self.hybrid.clone().unwrap_or_default().settings(window)?;
         Ok(Parallel {
             launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
-            engine: EngineModel::Willans(engine),
-            motor: MotorModel::Willans(motor.build()?),
+            engine,
+            motor: motor.build(base_dir)?,
             gearbox: transmission.build()?,
             battery,
             window,

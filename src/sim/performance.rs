@@ -175,7 +175,7 @@ mod tests {
     #[test]
     fn constant_force_acceleration_matches_euler_by_hand() {
         let g = Glider {
-            cda_m2: 1e-12,
+            quadratic_n_per_mps2: 0.0,
             crr: 0.0,
             ..glider()
         };

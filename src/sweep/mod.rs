@@ -110,7 +110,7 @@ impl Sweep {
     /// [`config::load_table`]); `name` is the vehicle's default name.
     pub fn from_table(name: &str, mut table: toml::Table) -> Result<Self> {
         let spec = take_spec(&mut table)?;
-        inline_cell_files(&mut table)?;
+        config::inline_files(&mut table)?;
         let mut base_spec: VehicleSpec = config::from_table(table.clone())?;
         base_spec.sweep = None;
         let base_vehicle = base_spec.build(name, Some(Path::new(".")))?;
@@ -210,22 +210,6 @@ fn take_spec(table: &mut toml::Table) -> Result<SweepSpec> {
         Error::Invalid { field, message } => Error::invalid(format!("sweep.{field}"), message),
         other => other,
     })
-}
-
-/// Replaces cell-file paths by the files' tables, so that no design reads a
-/// file (and the grid hash covers the cell's contents, not its path).
-fn inline_cell_files(table: &mut toml::Table) -> Result<()> {
-    let Some(toml::Value::Table(battery)) = table.get_mut("battery") else {
-        return Ok(());
-    };
-    let Some(toml::Value::String(path)) = battery.get("cell") else {
-        return Ok(());
-    };
-    let cell = config::load_table(Path::new(path)).map_err(|e| {
-        Error::invalid("battery.cell", format!("cannot read cell file {path}: {e}"))
-    })?;
-    battery.insert("cell".into(), toml::Value::Table(cell));
-    Ok(())
 }
 
 /// The grid of the axes and the parameter each axis sets.

@@ -8,5 +8,6 @@ mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod maps;
 mod sweep;
 mod wheels_golden;

@@ -385,7 +385,13 @@ fn coastdown(args: &CoastdownArgs) -> anyhow::Result<String> {
             "fit": fit,
         })),
         Format::Csv => csv_text(
-            &["run", "intervals", "rms_residual_n", "max_residual_n"],
+            &[
+                "run",
+                "samples",
+                "initial_speed_mps",
+                "rms_residual_mps",
+                "max_residual_mps",
+            ],
             &run_rows(&fit, exact),
         ),
         Format::Table => Ok(coastdown_text(args, &fit, epa)),
@@ -399,39 +405,44 @@ fn run_rows(fit: &CoastdownFit, number: impl Fn(f64) -> String) -> Vec<Vec<Strin
         .map(|(i, r)| {
             vec![
                 (i + 1).to_string(),
-                r.intervals.to_string(),
-                number(r.rms_residual_n),
-                number(r.max_residual_n),
+                r.samples.to_string(),
+                number(r.initial_speed_mps),
+                number(r.rms_residual_mps),
+                number(r.max_residual_mps),
             ]
         })
         .collect()
 }
 
 fn coastdown_text(args: &CoastdownArgs, fit: &CoastdownFit, epa: [f64; 3]) -> String {
-    let speeds: Vec<String> = fit
+    let rows: Vec<Vec<String>> = fit
         .runs
         .iter()
-        .map(|r| {
-            format!(
-                "{:.1}..{:.1}",
-                r.speed_range_mps.0 / MPS_PER_KPH,
-                r.speed_range_mps.1 / MPS_PER_KPH
-            )
+        .enumerate()
+        .map(|(i, r)| {
+            let kph = |mps: f64| mps / MPS_PER_KPH;
+            vec![
+                (i + 1).to_string(),
+                r.samples.to_string(),
+                format!(
+                    "{:.1}..{:.1}",
+                    kph(r.speed_range_mps.0),
+                    kph(r.speed_range_mps.1)
+                ),
+                fixed(kph(r.rms_residual_mps), 4),
+                fixed(kph(r.max_residual_mps), 4),
+            ]
         })
         .collect();
-    let mut rows = run_rows(fit, |v| fixed(v, 4));
-    for (row, speed) in rows.iter_mut().zip(speeds) {
-        row.insert(2, speed);
-    }
     format!(
-        "# pevsize fit coastdown {log}: {runs} runs, {n} intervals, {steps} Gauss-Newton steps\n\
+        "# pevsize fit coastdown {log}: {runs} runs, {n} samples, {steps} Gauss-Newton steps\n\
          [glider]\n\
          road_load = {{ a_n = {a}, b_n_per_mps = {b}, c_n_per_mps2 = {c}, test_mass_kg = {m} }}\n\
          # EPA units: A = {ea:.4} lbf, B = {eb:.6} lbf/mph, C = {ec:.7} lbf/mph²\n\n\
-         residual force (measured minus fitted mean force of each interval): RMS {rms:.4} N, max {max:.4} N\n{table}",
+         speed residual (fitted minus measured): RMS {rms:.4} km/h, max {max:.4} km/h\n{table}",
         log = args.log.display(),
         runs = fit.runs.len(),
-        n = fit.intervals,
+        n = fit.samples,
         steps = fit.iterations,
         a = toml_number(fit.a_n),
         b = toml_number(fit.b_n_per_mps),
@@ -440,10 +451,16 @@ fn coastdown_text(args: &CoastdownArgs, fit: &CoastdownFit, epa: [f64; 3]) -> St
         ea = epa[0],
         eb = epa[1],
         ec = epa[2],
-        rms = fit.rms_residual_n,
-        max = fit.max_residual_n,
+        rms = fit.rms_residual_mps / MPS_PER_KPH,
+        max = fit.max_residual_mps / MPS_PER_KPH,
         table = text_table(
-            &["run", "intervals", "speed_kph", "rms_residual_n", "max_residual_n"],
+            &[
+                "run",
+                "samples",
+                "speed_kph",
+                "rms_residual_kph",
+                "max_residual_kph"
+            ],
             &rows
         ),
     )

@@ -74,7 +74,7 @@ fn write(dir: &Path, name: &str, text: &str) {
 }
 
 /// Samples the motor of a shipped vehicle into `dir`/img.csv and img_env.csv.
-fn sample_motor(dir: &Path) {
+pub fn sample_motor(dir: &Path) {
     let bev = vehicle("bev_6to1.toml");
     let out = pevsize(
         dir,
@@ -99,7 +99,8 @@ fn sample_motor(dir: &Path) {
     );
 }
 
-const MAP_MOTOR: &str = "[motor]\nmodel = \"map\"\nefficiency_map = \"img.csv\"\n\
+/// A `[motor]` table of the map machine [`sample_motor`] writes.
+pub const MAP_MOTOR: &str = "[motor]\nmodel = \"map\"\nefficiency_map = \"img.csv\"\n\
                          max_torque = \"img_env.csv\"\nspecific_power_w_per_kg = 1400.0\n";
 
 #[test]

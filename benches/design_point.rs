@@ -77,6 +77,18 @@ fn design_point(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
+    let hrv_map = load("hrv_map.toml");
+    let Some(AnyPowertrain::Conventional(map_engine)) = &hrv_map.powertrain else {
+        unreachable!()
+    };
+    per_step.bench_function("conventional_hrv_map_engine", |b| {
+        b.iter(|| {
+            forces
+                .iter()
+                .map(|f| map_engine.run_pass(f, black_box(&hrv_pass), |_| {}).fuel_j)
+                .sum::<f64>()
+        })
+    });
     let bev = load("bev_6to1.toml");
     let bev_forces = prepared(&bev);
     let Some(AnyPowertrain::Electric(electric)) = &bev.powertrain else {

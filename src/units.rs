@@ -61,7 +61,7 @@ mod tests {
         let speed = 750.0 * RADPS_PER_RPM;
         assert_ne!(speed / RADPS_PER_RPM, 750.0);
         assert_eq!(rpm_of(speed), 750.0);
-        assert_eq!(round_rpm(3628.310_123_4), 3628.310_123);
+        assert_eq!(round_rpm(3_628.310_123_4), 3_628.310_123);
     }
 
     #[test]

@@ -203,5 +203,5 @@ fn grid_text(
                 .map(move |(t, p)| vec![exact(*speed), exact(*t), exact(to_value(*p))])
         })
         .collect();
-    Ok(csv_text(&["speed_rpm", "torque_nm", column], &rows)?)
+    csv_text(&["speed_rpm", "torque_nm", column], &rows)
 }

@@ -223,34 +223,75 @@ pub enum EngineModel {
     Map(MapEngine),
 }
 
-/// An [`EngineModel`] at one crank speed.
+/// An [`EngineModel`] at one crank speed: its speed and full-load torque as
+/// plain fields (no dispatch for the queries every solver makes most), and
+/// how it prices fuel — a Willans engine's affine line, or its map.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ModelPoint<'a> {
-    /// A Willans engine's point.
-    Willans(SpeedPoint),
-    /// A map engine's point.
-    Map(MapSpeedPoint<'a>),
+pub struct ModelPoint<'a> {
+    speed_radps: f64,
+    max_torque_nm: f64,
+    fuel: PointFuel<'a>,
+}
+
+/// How a [`ModelPoint`] prices fuel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointFuel<'a> {
+    /// Affine in torque (Willans).
+    Line(FuelLine),
+    /// From a map.
+    Map(&'a MapEngine),
+}
+
+impl From<SpeedPoint> for ModelPoint<'_> {
+    #[inline(always)]
+    fn from(p: SpeedPoint) -> Self {
+        ModelPoint {
+            speed_radps: p.speed_radps,
+            max_torque_nm: p.max_torque_nm,
+            fuel: PointFuel::Line(FuelLine {
+                loss_torque_nm: p.loss_torque_nm,
+                fuel_w_per_nm: p.fuel_w_per_nm,
+            }),
+        }
+    }
+}
+
+impl<'a> From<MapSpeedPoint<'a>> for ModelPoint<'a> {
+    #[inline(always)]
+    fn from(p: MapSpeedPoint<'a>) -> Self {
+        ModelPoint {
+            speed_radps: p.speed_radps(),
+            max_torque_nm: p.max_torque_nm(),
+            fuel: PointFuel::Map(p.engine()),
+        }
+    }
 }
 
 impl EngineAtSpeed for ModelPoint<'_> {
     #[inline(always)]
     fn speed_radps(&self) -> f64 {
-        each_model!(ModelPoint, self, p => p.speed_radps())
+        self.speed_radps
     }
 
     #[inline(always)]
     fn max_torque_nm(&self) -> f64 {
-        each_model!(ModelPoint, self, p => p.max_torque_nm())
+        self.max_torque_nm
     }
 
     #[inline(always)]
     fn fuel_power_w(&self, torque_nm: f64) -> f64 {
-        each_model!(ModelPoint, self, p => p.fuel_power_w(torque_nm))
+        match self.fuel {
+            PointFuel::Line(line) => (torque_nm + line.loss_torque_nm) * line.fuel_w_per_nm,
+            PointFuel::Map(engine) => engine.fuel_power_at(self.speed_radps, torque_nm),
+        }
     }
 
     #[inline(always)]
     fn fuel_line(&self) -> Option<FuelLine> {
-        each_model!(ModelPoint, self, p => p.fuel_line())
+        match self.fuel {
+            PointFuel::Line(line) => Some(line),
+            PointFuel::Map(_) => None,
+        }
     }
 }
 
@@ -260,8 +301,8 @@ impl Engine for EngineModel {
     #[inline(always)]
     fn at_speed(&self, speed_radps: f64) -> ModelPoint<'_> {
         match self {
-            EngineModel::Willans(e) => ModelPoint::Willans(e.at_speed(speed_radps)),
-            EngineModel::Map(e) => ModelPoint::Map(e.at_speed(speed_radps)),
+            EngineModel::Willans(e) => e.at_speed(speed_radps).into(),
+            EngineModel::Map(e) => e.at_speed(speed_radps).into(),
         }
     }
 

@@ -219,39 +219,97 @@ pub enum MotorModel {
     Map(MapMotor),
 }
 
-/// A [`MotorModel`] at one shaft speed.
+/// A [`MotorModel`] at one shaft speed: its speed and torque envelope as
+/// plain fields (no dispatch for the queries every solver makes most), and
+/// how it prices electricity — a Willans machine's affine branches, or its
+/// map.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum MotorPoint<'a> {
-    /// A Willans machine's speed line.
-    Willans(MotorSpeedLine),
-    /// A map machine's point.
-    Map(MapMotorPoint<'a>),
+pub struct MotorPoint<'a> {
+    speed_radps: f64,
+    max_torque_nm: f64,
+    power: PointPower<'a>,
+}
+
+/// How a [`MotorPoint`] prices electricity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointPower<'a> {
+    /// Affine in torque on each branch (Willans).
+    Lines(MotorLines),
+    /// From a map.
+    Map(&'a MapMotor),
+}
+
+impl MotorPoint<'_> {
+    /// The Willans speed line of branches `lines` at this point.
+    #[inline(always)]
+    fn speed_line(&self, lines: MotorLines) -> MotorSpeedLine {
+        MotorSpeedLine {
+            speed_radps: self.speed_radps,
+            max_torque_nm: self.max_torque_nm,
+            loss_torque_nm: lines.loss_torque_nm,
+            e: lines.e,
+        }
+    }
+}
+
+impl From<MotorSpeedLine> for MotorPoint<'_> {
+    #[inline(always)]
+    fn from(line: MotorSpeedLine) -> Self {
+        MotorPoint {
+            speed_radps: line.speed_radps,
+            max_torque_nm: line.max_torque_nm,
+            power: PointPower::Lines(MotorLines {
+                e: line.e,
+                loss_torque_nm: line.loss_torque_nm,
+            }),
+        }
+    }
+}
+
+impl<'a> From<MapMotorPoint<'a>> for MotorPoint<'a> {
+    #[inline(always)]
+    fn from(point: MapMotorPoint<'a>) -> Self {
+        MotorPoint {
+            speed_radps: point.speed_radps(),
+            max_torque_nm: point.max_torque_nm(),
+            power: PointPower::Map(point.motor()),
+        }
+    }
 }
 
 impl MotorAtSpeed for MotorPoint<'_> {
     #[inline(always)]
     fn speed_radps(&self) -> f64 {
-        each_model!(MotorPoint, self, p => p.speed_radps())
+        self.speed_radps
     }
 
     #[inline(always)]
     fn max_torque_nm(&self) -> f64 {
-        each_model!(MotorPoint, self, p => p.max_torque_nm())
+        self.max_torque_nm
     }
 
     #[inline(always)]
     fn electrical_power_w(&self, torque_nm: f64) -> f64 {
-        each_model!(MotorPoint, self, p => p.electrical_power_w(torque_nm))
+        match self.power {
+            PointPower::Lines(lines) => self.speed_line(lines).electrical_power_w(torque_nm),
+            PointPower::Map(motor) => motor.electrical_power_at(self.speed_radps, torque_nm),
+        }
     }
 
     #[inline(always)]
     fn torque_for_power_nm(&self, power_w: f64) -> f64 {
-        each_model!(MotorPoint, self, p => p.torque_for_power_nm(power_w))
+        match self.power {
+            PointPower::Lines(lines) => self.speed_line(lines).torque_for_power_nm(power_w),
+            PointPower::Map(motor) => motor.torque_for_power_at(self.speed_radps, power_w),
+        }
     }
 
     #[inline(always)]
     fn lines(&self) -> Option<MotorLines> {
-        each_model!(MotorPoint, self, p => p.lines())
+        match self.power {
+            PointPower::Lines(lines) => Some(lines),
+            PointPower::Map(_) => None,
+        }
     }
 }
 
@@ -261,8 +319,8 @@ impl Motor for MotorModel {
     #[inline(always)]
     fn at_speed(&self, speed_radps: f64) -> MotorPoint<'_> {
         match self {
-            MotorModel::Willans(m) => MotorPoint::Willans(m.at_speed(speed_radps)),
-            MotorModel::Map(m) => MotorPoint::Map(m.at_speed(speed_radps)),
+            MotorModel::Willans(m) => m.at_speed(speed_radps).into(),
+            MotorModel::Map(m) => m.at_speed(speed_radps).into(),
         }
     }
 

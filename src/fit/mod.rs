@@ -60,7 +60,7 @@ pub fn least_squares(a: DMatrix<f64>, b: &DVector<f64>, what: &str) -> Result<DV
     let svd = scaled.svd(true, true);
     let values = &svd.singular_values;
     let (largest, smallest) = (values.max(), values.min());
-    if !(smallest > RANK_TOLERANCE * largest) {
+    if smallest <= RANK_TOLERANCE * largest || smallest.is_nan() {
         let rank = svd.rank(RANK_TOLERANCE * largest);
         return Err(Error::invalid(
             "fit",

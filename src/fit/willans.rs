@@ -164,7 +164,7 @@ pub fn fit_engine(
         numerator += e_k * (bar(4.0 * PI * t / v_d) + l_k);
         denominator += e_k * e_k;
     }
-    if !(denominator > 0.0) {
+    if denominator <= 0.0 || denominator.is_nan() {
         return Err(Error::invalid(
             "fit",
             "no full-load points to fit p_ma,max to",

@@ -66,14 +66,14 @@ pub struct MapEngine {
     peaks: EnginePeaks,
 }
 
-/// A map engine at one crank speed.
+/// A map engine at one crank speed. Kept as small as a Willans point (the
+/// speed's place on the map is found per query), so that the model enum's
+/// point costs the Willans path nothing in size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapSpeedPoint<'a> {
     engine: &'a MapEngine,
     speed_radps: f64,
     max_torque_nm: f64,
-    /// Where the reference speed falls on the map's speed axis.
-    speed: Segment,
 }
 
 impl MapEngine {
@@ -129,6 +129,16 @@ impl MapEngine {
         speed_radps * self.reference_speed_per_speed
     }
 
+    /// Fuel power at crank speed `speed_radps` and brake torque `torque_nm`, W.
+    #[inline]
+    pub fn fuel_power_at(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        let reference_w = self.reference_fuel_w(
+            self.reference_speed(speed_radps),
+            torque_nm * self.reference_torque_per_torque,
+        );
+        reference_w * self.power_per_reference_power
+    }
+
     /// Idle and redline must map into the fuel map and the full-load curve.
     fn check_speed_range(&self) -> Result<()> {
         let grid = self.fuel_power_w.x();
@@ -176,8 +186,7 @@ impl MapEngine {
     fn check_fuel(&self) -> Result<()> {
         let map = &self.fuel_power_w;
         for &speed in map.x() {
-            let point = self.reference_point(speed);
-            let zero_w = point.reference_fuel_w(0.0);
+            let zero_w = self.reference_fuel_w(speed, 0.0);
             if zero_w < 0.0 {
                 return Err(Error::invalid(
                     "engine.fuel_map",
@@ -190,7 +199,7 @@ impl MapEngine {
             }
             let full_nm = self.full_load_nm.eval(speed);
             for &torque in map.y().iter().filter(|&&t| t > 0.0 && t <= full_nm) {
-                let fuel_w = point.reference_fuel_w(torque);
+                let fuel_w = self.reference_fuel_w(speed, torque);
                 if fuel_w <= torque * speed {
                     return Err(Error::invalid(
                         "engine.fuel_map",
@@ -208,14 +217,22 @@ impl MapEngine {
         Ok(())
     }
 
-    /// The point at reference speed `reference_radps` (for the checks).
-    fn reference_point(&self, reference_radps: f64) -> MapSpeedPoint<'_> {
-        MapSpeedPoint {
-            engine: self,
-            speed_radps: reference_radps / self.reference_speed_per_speed,
-            max_torque_nm: 0.0,
-            speed: self.fuel_power_w.x_segment(reference_radps),
-        }
+    /// Fuel power of the reference engine at reference speed `speed_radps`
+    /// and torque `torque_nm`, W: bilinear on the grid, along the line of the
+    /// two lowest torques below it.
+    #[inline]
+    fn reference_fuel_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        let map = &self.fuel_power_w;
+        let torques = map.y();
+        let torque_segment = if torque_nm < torques[0] {
+            Segment {
+                lower: 0,
+                weight: (torque_nm - torques[0]) / (torques[1] - torques[0]),
+            }
+        } else {
+            map.y_segment(torque_nm)
+        };
+        map.value_at(map.x_segment(speed_radps), torque_segment)
     }
 }
 
@@ -250,22 +267,10 @@ fn check_full_load_inside_grid(curve: &Table1D, map: &Table2D) -> Result<()> {
     Ok(())
 }
 
-impl MapSpeedPoint<'_> {
-    /// Fuel power of the reference engine at reference torque `torque_nm`, W:
-    /// bilinear on the grid, along the line of the two lowest torques below it.
-    #[inline]
-    fn reference_fuel_w(&self, torque_nm: f64) -> f64 {
-        let map = &self.engine.fuel_power_w;
-        let torques = map.y();
-        let torque_segment = if torque_nm < torques[0] {
-            Segment {
-                lower: 0,
-                weight: (torque_nm - torques[0]) / (torques[1] - torques[0]),
-            }
-        } else {
-            map.y_segment(torque_nm)
-        };
-        map.value_at(self.speed, torque_segment)
+impl<'a> MapSpeedPoint<'a> {
+    /// The engine this point belongs to.
+    pub fn engine(&self) -> &'a MapEngine {
+        self.engine
     }
 }
 
@@ -282,9 +287,7 @@ impl EngineAtSpeed for MapSpeedPoint<'_> {
 
     #[inline]
     fn fuel_power_w(&self, torque_nm: f64) -> f64 {
-        let engine = self.engine;
-        self.reference_fuel_w(torque_nm * engine.reference_torque_per_torque)
-            * engine.power_per_reference_power
+        self.engine.fuel_power_at(self.speed_radps, torque_nm)
     }
 }
 
@@ -304,7 +307,6 @@ impl Engine for MapEngine {
             engine: self,
             speed_radps,
             max_torque_nm,
-            speed: self.fuel_power_w.x_segment(reference_radps),
         }
     }
 

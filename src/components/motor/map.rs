@@ -50,14 +50,14 @@ pub struct MapMotor {
     mass_kg: f64,
 }
 
-/// A map machine at one shaft speed.
+/// A map machine at one shaft speed. Kept as small as a Willans speed line
+/// (the speed's place on the map is found per query), so that the model
+/// enum's point costs the Willans path nothing in size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapMotorPoint<'a> {
     motor: &'a MapMotor,
     speed_radps: f64,
     max_torque_nm: f64,
-    /// Where the speed falls on the map's speed axis.
-    speed: Segment,
 }
 
 impl MapMotor {
@@ -179,15 +179,58 @@ fn check_power(map: &Table2D, envelope: &Table1D) -> Result<()> {
     Ok(())
 }
 
-impl MapMotorPoint<'_> {
-    /// Reference electrical power at grid torque index `j` at this speed, W.
+/// Reference electrical power at grid torque index `j` at the speed of
+/// segment `speed`, W.
+#[inline]
+fn node_w(map: &Table2D, speed: Segment, j: usize) -> f64 {
+    let ny = map.y().len();
+    let (i, w) = (speed.lower, speed.weight);
+    let z = map.z();
+    z[i * ny + j] + (z[(i + 1) * ny + j] - z[i * ny + j]) * w
+}
+
+impl<'a> MapMotorPoint<'a> {
+    /// The machine this point belongs to.
+    pub fn motor(&self) -> &'a MapMotor {
+        self.motor
+    }
+}
+
+impl MapMotor {
+    /// Electrical power at shaft speed `speed_radps` and torque `torque_nm`, W.
     #[inline]
-    fn node_w(&self, j: usize) -> f64 {
-        let map = &self.motor.electrical_power_w;
-        let ny = map.y().len();
-        let (i, w) = (self.speed.lower, self.speed.weight);
-        let z = map.z();
-        z[i * ny + j] + (z[(i + 1) * ny + j] - z[i * ny + j]) * w
+    pub fn electrical_power_at(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        let map = &self.electrical_power_w;
+        let reference_nm = torque_nm / self.power_scale;
+        let speed = map.x_segment(speed_radps);
+        self.power_scale * map.value_at(speed, map.y_segment(reference_nm))
+    }
+
+    /// The shaft torque whose electrical power at `speed_radps` is `power_w`,
+    /// N·m: the inverse of the piecewise-linear power over torque, by
+    /// bisection on the grid's torques (the end segments extended beyond
+    /// them); 0 at standstill.
+    #[inline]
+    pub fn torque_for_power_at(&self, speed_radps: f64, power_w: f64) -> f64 {
+        if speed_radps <= 0.0 {
+            return 0.0;
+        }
+        let map = &self.electrical_power_w;
+        let speed = map.x_segment(speed_radps);
+        let torques = map.y();
+        let target_w = power_w / self.power_scale;
+        let (mut lo, mut hi) = (0, torques.len() - 1);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if node_w(map, speed, mid) <= target_w {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let (p0, p1) = (node_w(map, speed, lo), node_w(map, speed, hi));
+        let reference_nm = torques[lo] + (target_w - p0) / (p1 - p0) * (torques[hi] - torques[lo]);
+        reference_nm * self.power_scale
     }
 }
 
@@ -204,34 +247,12 @@ impl MotorAtSpeed for MapMotorPoint<'_> {
 
     #[inline]
     fn electrical_power_w(&self, torque_nm: f64) -> f64 {
-        let motor = self.motor;
-        let map = &motor.electrical_power_w;
-        let reference_nm = torque_nm / motor.power_scale;
-        motor.power_scale * map.value_at(self.speed, map.y_segment(reference_nm))
+        self.motor.electrical_power_at(self.speed_radps, torque_nm)
     }
 
-    /// The inverse of the piecewise-linear power over torque, by bisection
-    /// on the grid's torques (the end segments extended beyond them).
     #[inline]
     fn torque_for_power_nm(&self, power_w: f64) -> f64 {
-        if self.speed_radps <= 0.0 {
-            return 0.0;
-        }
-        let motor = self.motor;
-        let torques = motor.electrical_power_w.y();
-        let target_w = power_w / motor.power_scale;
-        let (mut lo, mut hi) = (0, torques.len() - 1);
-        while hi - lo > 1 {
-            let mid = (lo + hi) / 2;
-            if self.node_w(mid) <= target_w {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let (p0, p1) = (self.node_w(lo), self.node_w(hi));
-        let reference_nm = torques[lo] + (target_w - p0) / (p1 - p0) * (torques[hi] - torques[lo]);
-        reference_nm * motor.power_scale
+        self.motor.torque_for_power_at(self.speed_radps, power_w)
     }
 }
 
@@ -244,7 +265,6 @@ impl Motor for MapMotor {
             motor: self,
             speed_radps,
             max_torque_nm: self.max_torque_nm(speed_radps),
-            speed: self.electrical_power_w.x_segment(speed_radps),
         }
     }
 

@@ -208,7 +208,7 @@ fn engine_block(
     mass_kg: f64,
 ) -> String {
     let mass_note = if args.reference_mass_kg.is_none() {
-        "   # default: 56 142.3 kg/m³ of displacement; give the real mass"
+        "  # default: 56 142.3 kg/m³ of displacement; give the real mass"
     } else {
         ""
     };
@@ -218,11 +218,11 @@ fn engine_block(
          e = {e}\n\
          p_loss_bar = {l}\n\
          pma_max_bar = {pma}\n\
-         idle_rpm = {idle}            # the map's lowest speed\n\n\
+         idle_rpm = {idle}  # the map's lowest speed\n\n\
          [engine.reference]\n\
          displacement_l = {vd}\n\
          stroke_mm = {stroke}\n\
-         redline_rpm = {redline}      # the map's highest speed\n\
+         redline_rpm = {redline}  # the map's highest speed\n\
          mass_kg = {mass}{mass_note}\n",
         map = args.map.display(),
         n = fit.quality.points,
@@ -294,9 +294,9 @@ fn motor_block(
     format!(
         "# pevsize fit motor {map}: {n} points, degrees {de},{dl}, R² {r2:.9}\n\
          [motor]\n\
-         peak_torque_nm = {torque}   # the map's largest torque\n\
-         peak_power_w = {power}      # the map's largest shaft power\n\
-         max_rpm = {max_rpm}         # the map's highest speed\n\
+         peak_torque_nm = {torque}  # the map's largest torque\n\
+         peak_power_w = {power}  # the map's largest shaft power\n\
+         max_rpm = {max_rpm}  # the map's highest speed\n\
          rotor_volume_m3 = {vr}\n\
          rotor_radius_m = {rm}\n\
          e = {e}\n\
@@ -316,19 +316,22 @@ fn motor_block(
     )
 }
 
-fn quality_table(what: &str, q: &FitQuality) -> String {
-    let rows: Vec<Vec<String>> = q
-        .lines
+/// One row per speed line: speed, points, RMS and max error as `power` prints W.
+fn quality_rows(q: &FitQuality, power: impl Fn(f64) -> String) -> Vec<Vec<String>> {
+    q.lines
         .iter()
         .map(|l| {
             vec![
                 exact(l.speed_rpm),
                 l.points.to_string(),
-                fixed(l.rms_error_w / 1000.0, 6),
-                fixed(l.max_error_w / 1000.0, 6),
+                power(l.rms_error_w),
+                power(l.max_error_w),
             ]
         })
-        .collect();
+        .collect()
+}
+
+fn quality_table(what: &str, q: &FitQuality) -> String {
     format!(
         "fit quality ({what}): RMS error {:.6} kW, max error {:.6} kW, R² {:.9} over {} points\n{}",
         q.rms_error_w / 1000.0,
@@ -337,27 +340,15 @@ fn quality_table(what: &str, q: &FitQuality) -> String {
         q.points,
         text_table(
             &["speed_rpm", "points", "rms_error_kw", "max_error_kw"],
-            &rows
+            &quality_rows(q, |w| fixed(w / 1000.0, 6))
         )
     )
 }
 
 fn quality_csv(q: &FitQuality) -> anyhow::Result<String> {
-    let rows: Vec<Vec<String>> = q
-        .lines
-        .iter()
-        .map(|l| {
-            vec![
-                exact(l.speed_rpm),
-                l.points.to_string(),
-                exact(l.rms_error_w),
-                exact(l.max_error_w),
-            ]
-        })
-        .collect();
     csv_text(
         &["speed_rpm", "points", "rms_error_w", "max_error_w"],
-        &rows,
+        &quality_rows(q, exact),
     )
 }
 

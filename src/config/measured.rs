@@ -555,15 +555,15 @@ impl MapPoints {
         let n_torques = torques.len();
         let hole = |k: usize| {
             let (speed, torque) = (speeds[k / n_torques], torques[k % n_torques]);
-            Error::Line {
-                line: 1,
-                message: format!(
+            Error::invalid(
+                "grid",
+                format!(
                     "no row for {speed} rpm, {torque} N·m: a map must be a rectangular grid \
                      (every speed with every torque; {} speeds × {n_torques} torques, {} rows)",
                     speeds.len(),
                     order.len()
                 ),
-            }
+            )
         };
         let mut flat = Vec::with_capacity(order.len());
         for (k, &row) in order.iter().enumerate() {

@@ -150,7 +150,7 @@ fn bad_fuel_maps_are_one_line_errors_naming_the_file_and_the_line_or_key() {
     let cases: [(&str, &str); 7] = [
         (
             "speed_rpm,torque_nm,fuel_g_per_s\n1000,0,0.2\n1000,100,1.6\n4000,0,0.9\n",
-            "map.csv: line 1: no row for 4000 rpm, 100 N·m: a map must be a rectangular grid",
+            "map.csv: grid: no row for 4000 rpm, 100 N·m: a map must be a rectangular grid",
         ),
         (
             &format!("{GRID}1000,100,1.7\n"),

@@ -156,7 +156,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
         (lo <= hi).then_some((lo, hi))
     }
 
-    #[inline]
+    #[inline(always)]
     fn split<'a>(&'a self, gs: &Self::Config<'a>, engine_nm: f64) -> Option<HybridStep> {
         let (line, engine) = (gs.motor?, gs.engine?);
         let mut step = self.point(

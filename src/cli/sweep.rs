@@ -451,7 +451,7 @@ fn rerun_hint(coverage: &Coverage, dirs: &[PathBuf]) -> String {
 
 /// The header and front of a sweep output folder, with its summary.
 pub(super) fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
-    let text = std::fs::read_to_string(dir.join(SUMMARY))
+    let text = pevsize::config::read_text(&dir.join(SUMMARY))
         .with_context(|| format!("cannot read {SUMMARY}"))?;
     let summary: Summary =
         serde_json::from_str(&text).with_context(|| format!("{SUMMARY} is not a sweep summary"))?;

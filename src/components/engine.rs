@@ -10,12 +10,16 @@
 //! capability the hybrid's ECMS uses for its exact closed-form candidates;
 //! solvers fall back to searching torques where it is absent.
 //!
-//! Models: [`WillansEngine`] (MODEL.md §5). Vehicle files load an
-//! [`EngineModel`], the closed set of models a file can name; code may
-//! implement [`Engine`] for its own model and use it in any powertrain.
+//! Models: [`WillansEngine`] (MODEL.md §5) and [`MapEngine`] (a measured
+//! fuel map, scaled by displacement as §5 scales the Willans family).
+//! Vehicle files load an [`EngineModel`], the closed set of models a file
+//! can name; code may implement [`Engine`] for its own model and use it in
+//! any powertrain.
 
+mod map;
 mod willans;
 
+pub use map::{MapEngine, MapEngineParams, MapSpeedPoint};
 pub use willans::{WillansEngine, WillansParams};
 
 /// An engine seen from its crankshaft.
@@ -215,46 +219,111 @@ pub fn argmax(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 pub enum EngineModel {
     /// The Willans model (MODEL.md §5), the default.
     Willans(WillansEngine),
+    /// A measured fuel map (`model = "map"`).
+    Map(MapEngine),
+}
+
+/// An [`EngineModel`] at one crank speed: its speed and full-load torque as
+/// plain fields (no dispatch for the queries every solver makes most), and
+/// how it prices fuel — a Willans engine's affine line, or its map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelPoint<'a> {
+    speed_radps: f64,
+    max_torque_nm: f64,
+    fuel: PointFuel<'a>,
+}
+
+/// How a [`ModelPoint`] prices fuel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointFuel<'a> {
+    /// Affine in torque (Willans).
+    Line(FuelLine),
+    /// From a map.
+    Map(&'a MapEngine),
+}
+
+impl From<SpeedPoint> for ModelPoint<'_> {
+    #[inline(always)]
+    fn from(p: SpeedPoint) -> Self {
+        ModelPoint {
+            speed_radps: p.speed_radps,
+            max_torque_nm: p.max_torque_nm,
+            fuel: PointFuel::Line(FuelLine {
+                loss_torque_nm: p.loss_torque_nm,
+                fuel_w_per_nm: p.fuel_w_per_nm,
+            }),
+        }
+    }
+}
+
+impl<'a> From<MapSpeedPoint<'a>> for ModelPoint<'a> {
+    #[inline(always)]
+    fn from(p: MapSpeedPoint<'a>) -> Self {
+        ModelPoint {
+            speed_radps: p.speed_radps(),
+            max_torque_nm: p.max_torque_nm(),
+            fuel: PointFuel::Map(p.engine()),
+        }
+    }
+}
+
+impl EngineAtSpeed for ModelPoint<'_> {
+    #[inline(always)]
+    fn speed_radps(&self) -> f64 {
+        self.speed_radps
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self) -> f64 {
+        self.max_torque_nm
+    }
+
+    #[inline(always)]
+    fn fuel_power_w(&self, torque_nm: f64) -> f64 {
+        match self.fuel {
+            PointFuel::Line(line) => (torque_nm + line.loss_torque_nm) * line.fuel_w_per_nm,
+            PointFuel::Map(engine) => engine.fuel_power_at(self.speed_radps, torque_nm),
+        }
+    }
+
+    #[inline(always)]
+    fn fuel_line(&self) -> Option<FuelLine> {
+        match self.fuel {
+            PointFuel::Line(line) => Some(line),
+            PointFuel::Map(_) => None,
+        }
+    }
 }
 
 impl Engine for EngineModel {
-    type AtSpeed<'a> = SpeedPoint;
+    type AtSpeed<'a> = ModelPoint<'a>;
 
     #[inline(always)]
-    fn at_speed(&self, speed_radps: f64) -> SpeedPoint {
+    fn at_speed(&self, speed_radps: f64) -> ModelPoint<'_> {
         match self {
-            EngineModel::Willans(e) => e.at_speed(speed_radps),
+            EngineModel::Willans(e) => e.at_speed(speed_radps).into(),
+            EngineModel::Map(e) => e.at_speed(speed_radps).into(),
         }
     }
 
     fn idle_speed_radps(&self) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.idle_speed_radps(),
-        }
+        each_model!(EngineModel, self, e => e.idle_speed_radps())
     }
 
     fn max_speed_radps(&self) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.max_speed_radps(),
-        }
+        each_model!(EngineModel, self, e => e.max_speed_radps())
     }
 
     fn mass_kg(&self) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.mass_kg(),
-        }
+        each_model!(EngineModel, self, e => e.mass_kg())
     }
 
     fn peaks(&self) -> EnginePeaks {
-        match self {
-            EngineModel::Willans(e) => e.peaks(),
-        }
+        each_model!(EngineModel, self, e => e.peaks())
     }
 
     #[inline(always)]
     fn max_torque_nm(&self, speed_radps: f64) -> f64 {
-        match self {
-            EngineModel::Willans(e) => e.max_torque_nm(speed_radps),
-        }
+        each_model!(EngineModel, self, e => e.max_torque_nm(speed_radps))
     }
 }

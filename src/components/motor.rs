@@ -9,11 +9,14 @@
 //! Willans model), [`MotorAtSpeed::lines`] returns the branches — a
 //! capability the hybrid's ECMS uses for its closed-form candidates.
 //!
-//! Models: [`WillansMotor`] (MODEL.md §12). Vehicle files load a
-//! [`MotorModel`]; code may implement [`Motor`] for its own model.
+//! Models: [`WillansMotor`] (MODEL.md §12) and [`MapMotor`] (a measured
+//! map, scaled by power as §12 scales the Willans machine). Vehicle files
+//! load a [`MotorModel`]; code may implement [`Motor`] for its own model.
 
+mod map;
 mod willans;
 
+pub use map::{envelope_peak_power_w, MapMotor, MapMotorParams, MapMotorPoint};
 pub use willans::{WillansMotor, WillansMotorParams};
 
 /// An electric machine seen from its shaft and its DC bus.
@@ -212,46 +215,133 @@ pub struct EfficiencyPoint {
 pub enum MotorModel {
     /// The Willans model (MODEL.md §12), the default.
     Willans(WillansMotor),
+    /// A measured map (`model = "map"`).
+    Map(MapMotor),
+}
+
+/// A [`MotorModel`] at one shaft speed: its speed and torque envelope as
+/// plain fields (no dispatch for the queries every solver makes most), and
+/// how it prices electricity — a Willans machine's affine branches, or its
+/// map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorPoint<'a> {
+    speed_radps: f64,
+    max_torque_nm: f64,
+    power: PointPower<'a>,
+}
+
+/// How a [`MotorPoint`] prices electricity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointPower<'a> {
+    /// Affine in torque on each branch (Willans).
+    Lines(MotorLines),
+    /// From a map.
+    Map(&'a MapMotor),
+}
+
+impl MotorPoint<'_> {
+    /// The Willans speed line of branches `lines` at this point.
+    #[inline(always)]
+    fn speed_line(&self, lines: MotorLines) -> MotorSpeedLine {
+        MotorSpeedLine {
+            speed_radps: self.speed_radps,
+            max_torque_nm: self.max_torque_nm,
+            loss_torque_nm: lines.loss_torque_nm,
+            e: lines.e,
+        }
+    }
+}
+
+impl From<MotorSpeedLine> for MotorPoint<'_> {
+    #[inline(always)]
+    fn from(line: MotorSpeedLine) -> Self {
+        MotorPoint {
+            speed_radps: line.speed_radps,
+            max_torque_nm: line.max_torque_nm,
+            power: PointPower::Lines(MotorLines {
+                e: line.e,
+                loss_torque_nm: line.loss_torque_nm,
+            }),
+        }
+    }
+}
+
+impl<'a> From<MapMotorPoint<'a>> for MotorPoint<'a> {
+    #[inline(always)]
+    fn from(point: MapMotorPoint<'a>) -> Self {
+        MotorPoint {
+            speed_radps: point.speed_radps(),
+            max_torque_nm: point.max_torque_nm(),
+            power: PointPower::Map(point.motor()),
+        }
+    }
+}
+
+impl MotorAtSpeed for MotorPoint<'_> {
+    #[inline(always)]
+    fn speed_radps(&self) -> f64 {
+        self.speed_radps
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self) -> f64 {
+        self.max_torque_nm
+    }
+
+    #[inline(always)]
+    fn electrical_power_w(&self, torque_nm: f64) -> f64 {
+        match self.power {
+            PointPower::Lines(lines) => self.speed_line(lines).electrical_power_w(torque_nm),
+            PointPower::Map(motor) => motor.electrical_power_at(self.speed_radps, torque_nm),
+        }
+    }
+
+    #[inline(always)]
+    fn torque_for_power_nm(&self, power_w: f64) -> f64 {
+        match self.power {
+            PointPower::Lines(lines) => self.speed_line(lines).torque_for_power_nm(power_w),
+            PointPower::Map(motor) => motor.torque_for_power_at(self.speed_radps, power_w),
+        }
+    }
+
+    #[inline(always)]
+    fn lines(&self) -> Option<MotorLines> {
+        match self.power {
+            PointPower::Lines(lines) => Some(lines),
+            PointPower::Map(_) => None,
+        }
+    }
 }
 
 impl Motor for MotorModel {
-    type AtSpeed<'a> = MotorSpeedLine;
+    type AtSpeed<'a> = MotorPoint<'a>;
 
     #[inline(always)]
-    fn at_speed(&self, speed_radps: f64) -> MotorSpeedLine {
+    fn at_speed(&self, speed_radps: f64) -> MotorPoint<'_> {
         match self {
-            MotorModel::Willans(m) => m.at_speed(speed_radps),
+            MotorModel::Willans(m) => m.at_speed(speed_radps).into(),
+            MotorModel::Map(m) => m.at_speed(speed_radps).into(),
         }
     }
 
     #[inline]
     fn max_torque_nm(&self, speed_radps: f64) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.max_torque_nm(speed_radps),
-        }
+        each_model!(MotorModel, self, m => m.max_torque_nm(speed_radps))
     }
 
     fn max_speed_radps(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.max_speed_radps(),
-        }
+        each_model!(MotorModel, self, m => m.max_speed_radps())
     }
 
     fn peak_torque_nm(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.peak_torque_nm(),
-        }
+        each_model!(MotorModel, self, m => m.peak_torque_nm())
     }
 
     fn peak_power_w(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.peak_power_w(),
-        }
+        each_model!(MotorModel, self, m => m.peak_power_w())
     }
 
     fn mass_kg(&self) -> f64 {
-        match self {
-            MotorModel::Willans(m) => m.mass_kg(),
-        }
+        each_model!(MotorModel, self, m => m.mass_kg())
     }
 }

@@ -267,7 +267,11 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
             }
             let lock = ratio * speed_mps * inv_r;
             let slipping = gear == 0 && lock < self.launch_speed_radps;
-            let speed = if slipping { self.launch_speed_radps } else { lock };
+            let speed = if slipping {
+                self.launch_speed_radps
+            } else {
+                lock
+            };
             let max_torque_nm = self.engine.max_torque_nm(speed);
             if max_torque_nm > 0.0 {
                 let accessory_nm = if slipping {

@@ -1,6 +1,7 @@
 //! Integration tests: golden values from MODEL.md, invariants, and the CLI
 //! run on the shipped files.
 
+mod alloc;
 mod bad_inputs;
 mod cli;
 mod common;
@@ -9,8 +10,10 @@ mod docs;
 mod edges;
 mod electric;
 mod files;
+mod fit;
 mod hybrid;
 mod kinematics_props;
+mod maps;
 mod merge;
 mod mutated_inputs;
 mod outputs;

@@ -104,7 +104,7 @@ struct MapGrid {
 
 impl MapGrid {
     fn new(machine: &dyn pevsize::components::Mappable) -> Self {
-        let points = efficiency_map(machine, SPEEDS, TORQUES);
+        let points = efficiency_map(machine, SPEEDS, TORQUES, None);
         let columns: Vec<_> = points.chunks(TORQUES).collect();
         let n = columns.len();
         let mut efficiency = vec![0.0; n * (TORQUES + 1)];

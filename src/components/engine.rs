@@ -64,7 +64,20 @@ pub trait Engine {
         let point = self.at_speed(speed_radps);
         (torque_nm > 0.0 && torque_nm <= point.max_torque_nm()).then(|| point.efficiency(torque_nm))
     }
+
+    /// Whether delivering brake power `brake_w` (≥ 0) at `speed_radps`
+    /// certainly takes more fuel power than `limit_w`: a cheap test before
+    /// [`Engine::at_speed`] that lets the gear choice skip gears which could
+    /// not be chosen. The default never says so.
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        let _ = (speed_radps, brake_w, limit_w);
+        false
+    }
 }
+
+/// Relative margin a [`Engine::fuel_exceeds`] test leaves for rounding.
+pub const FUEL_TEST_MARGIN: f64 = 1e-9;
 
 /// An engine at one crank speed.
 pub trait EngineAtSpeed: Copy {
@@ -325,5 +338,10 @@ impl Engine for EngineModel {
     #[inline(always)]
     fn max_torque_nm(&self, speed_radps: f64) -> f64 {
         each_model!(EngineModel, self, e => e.max_torque_nm(speed_radps))
+    }
+
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        each_model!(EngineModel, self, e => e.fuel_exceeds(speed_radps, brake_w, limit_w))
     }
 }

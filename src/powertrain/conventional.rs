@@ -86,12 +86,14 @@ impl EngineStep {
 }
 
 impl<E: Engine, T: Transmission> Conventional<E, T> {
-    fn floor_radps(&self, gear: usize) -> f64 {
+    /// The lowest engine speed of a locked gear above first, rad/s: idle,
+    /// or the drivability floor with `floor`.
+    fn locked_floor_radps(&self, floor: bool) -> f64 {
         let idle = self.engine.idle_speed_radps();
-        if gear == 0 {
-            idle
-        } else {
+        if floor {
             idle.max(self.control.min_in_gear_radps)
+        } else {
+            idle
         }
     }
 
@@ -131,42 +133,13 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         Some(self.engine.at_speed(b))
     }
 
-    /// The engine operating point serving clutch torque for wheel force
-    /// `force_n` (> 0) at `speed_mps` in `gear`: (point, clutch torque, lock-up
-    /// speed), or `None` outside the gear's speed window. Torque is not checked.
-    #[inline]
-    fn gear_point(
-        &self,
-        gear: usize,
-        force_n: f64,
-        accessory_w: f64,
-        speed_mps: f64,
-        r_w: f64,
-        floor: bool,
-    ) -> Option<(E::AtSpeed<'_>, f64, f64)> {
-        let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
-        if gear > 0 {
-            let min = if floor {
-                self.floor_radps(gear)
-            } else {
-                self.engine.idle_speed_radps()
-            };
-            if lock < min || lock > self.engine.max_speed_radps() {
-                return None;
-            }
-        }
-        let clutch_nm = self.gearbox.input_torque_nm(gear, force_n, r_w);
-        let point = if gear == 0 {
-            self.launch_point(clutch_nm, accessory_w, lock)?
-        } else {
-            self.engine.at_speed(lock)
-        };
-        Some((point, clutch_nm, lock))
-    }
-
     /// The cheapest way to serve wheel force `force_n` (≥ 0) plus accessory
     /// power `accessory_w` among `gears` (ties: the lower gear), or `None` when
     /// no gear can deliver it.
+    ///
+    /// The gears are priced from the highest down, and a gear that
+    /// [`Engine::fuel_exceeds`] the best fuel so far is not evaluated: it
+    /// could not be chosen.
     fn drive(
         &self,
         gears: std::ops::Range<usize>,
@@ -176,32 +149,80 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         r_w: f64,
         floor: bool,
     ) -> Option<EngineStep> {
-        let mut best: Option<(f64, usize, E::AtSpeed<'_>, f64, f64)> = None;
-        for gear in gears {
-            let Some((point, clutch_nm, lock)) =
-                self.gear_point(gear, force_n, accessory_w, speed_mps, r_w, floor)
-            else {
-                continue;
-            };
-            if torque_surplus_nm(&point, clutch_nm, accessory_w) < 0.0 {
+        let mut best: Option<EngineStep> = None;
+        let locked = gears.start.max(1)..gears.end;
+        let scales = GearScales::new(
+            force_n,
+            accessory_w,
+            speed_mps,
+            r_w,
+            self.gearbox.efficiency(),
+        );
+        let min_radps = self.locked_floor_radps(floor);
+        let max_radps = self.engine.max_speed_radps();
+        for gear in locked.rev() {
+            let lock = self.gearbox.ratio(gear) * scales.wheel_speed_radps;
+            if !(lock >= min_radps && lock <= max_radps) {
                 continue;
             }
-            let torque_nm = clutch_nm + accessory_w / point.speed_radps();
-            let fuel_w = point.fuel_power_w(torque_nm);
-            if best.is_none_or(|b| fuel_w < b.0) {
-                best = Some((fuel_w, gear, point, clutch_nm, lock));
+            let inverse_ratio = self.gearbox.inverse_ratio(gear);
+            let clutch_nm = scales.clutch_nm_per_ratio * inverse_ratio;
+            let accessory_nm = scales.accessory_nm_per_ratio * inverse_ratio;
+            let brake_w = (clutch_nm + accessory_nm) * lock;
+            if best.is_some_and(|b| self.engine.fuel_exceeds(lock, brake_w, b.fuel_w)) {
+                continue;
+            }
+            let point = self.engine.at_speed(lock);
+            if point.max_torque_nm() - clutch_nm - accessory_nm < 0.0 {
+                continue;
+            }
+            let torque_nm = clutch_nm + accessory_nm;
+            keep_cheaper(
+                &mut best,
+                EngineStep {
+                    gear,
+                    speed_radps: lock,
+                    torque_nm,
+                    fuel_w: point.fuel_power_w(torque_nm),
+                    clutch_torque_nm: clutch_nm,
+                    accessory_w,
+                    ..EngineStep::default()
+                },
+            );
+        }
+        if gears.start == 0 {
+            if let Some(step) = self.launch_gear_step(force_n, accessory_w, speed_mps, r_w) {
+                keep_cheaper(&mut best, step);
             }
         }
-        best.map(|(fuel_w, gear, point, clutch_nm, lock)| EngineStep {
-            gear,
+        best
+    }
+
+    /// First gear serving wheel force `force_n` plus `accessory_w` at
+    /// `speed_mps`, slipping at launch (or `None` when it cannot).
+    fn launch_gear_step(
+        &self,
+        force_n: f64,
+        accessory_w: f64,
+        speed_mps: f64,
+        r_w: f64,
+    ) -> Option<EngineStep> {
+        let lock = self.gearbox.input_speed_radps(0, speed_mps, r_w);
+        let clutch_nm = self.gearbox.input_torque_nm(0, force_n, r_w);
+        let point = self.launch_point(clutch_nm, accessory_w, lock)?;
+        if torque_surplus_nm(&point, clutch_nm, accessory_w) < 0.0 {
+            return None;
+        }
+        let torque_nm = clutch_nm + accessory_w / point.speed_radps();
+        Some(EngineStep {
+            gear: 0,
             speed_radps: point.speed_radps(),
-            torque_nm: clutch_nm + accessory_w / point.speed_radps(),
-            fuel_w,
+            torque_nm,
+            fuel_w: point.fuel_power_w(torque_nm),
             clutch_torque_nm: clutch_nm,
             slip_w: clutch_nm * (point.speed_radps() - lock),
-            deficit_w: 0.0,
             accessory_w,
-            full_load: false,
+            ..EngineStep::default()
         })
     }
 
@@ -539,6 +560,44 @@ impl<E: Engine, T: Transmission> Powertrain for Conventional<E, T> {
 #[inline]
 fn torque_surplus_nm(point: &impl EngineAtSpeed, clutch_nm: f64, accessory_w: f64) -> f64 {
     point.max_torque_nm() - clutch_nm - accessory_w / point.speed_radps()
+}
+
+/// Keeps `candidate` when it needs no more fuel than `best`: the gears are
+/// visited from the highest down, so on a tie the lower gear wins.
+#[inline(always)]
+fn keep_cheaper(best: &mut Option<EngineStep>, candidate: EngineStep) {
+    if best.is_none_or(|b| candidate.fuel_w <= b.fuel_w) {
+        *best = Some(candidate);
+    }
+}
+
+/// A step's demand scaled for the locked gears: the gearbox input speed,
+/// clutch torque and accessory torque of a gear are these times its ratio
+/// or inverse ratio (three divisions per step instead of three per gear).
+struct GearScales {
+    /// Wheel speed v/r_w, rad/s.
+    wheel_speed_radps: f64,
+    /// Clutch torque times the ratio, N·m: F·r_w/η driving, F·r_w·η driven.
+    clutch_nm_per_ratio: f64,
+    /// Accessory torque times the ratio, N·m: P_acc·r_w/v.
+    accessory_nm_per_ratio: f64,
+}
+
+impl GearScales {
+    #[inline(always)]
+    fn new(force_n: f64, accessory_w: f64, speed_mps: f64, r_w: f64, efficiency: f64) -> Self {
+        let wheel_torque_nm = force_n * r_w;
+        let wheel_speed_radps = speed_mps / r_w;
+        GearScales {
+            wheel_speed_radps,
+            clutch_nm_per_ratio: if force_n > 0.0 {
+                wheel_torque_nm / efficiency
+            } else {
+                wheel_torque_nm * efficiency
+            },
+            accessory_nm_per_ratio: accessory_w / wheel_speed_radps,
+        }
+    }
 }
 
 /// The engine at full load in one gear.

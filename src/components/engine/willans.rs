@@ -18,7 +18,7 @@
 
 use std::f64::consts::PI;
 
-use super::{find_peaks, Engine, EnginePeaks, SpeedPoint};
+use super::{find_peaks, Engine, EnginePeaks, SpeedPoint, FUEL_TEST_MARGIN};
 use crate::components::polynomial::Polynomial;
 use crate::error::{require_positive, Error, Result};
 use crate::units::{PA_PER_BAR, RADPS_PER_RPM};
@@ -200,6 +200,15 @@ impl Engine for WillansEngine {
         self.idle_speed_radps
     }
 
+    /// (P + P_loss)/e > limit, compared as P + P_loss > limit·e (e > 0):
+    /// two polynomials and no division.
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        let c = self.mean_piston_speed_mps(speed_radps);
+        let loss_w = self.p_loss_pa.eval(c) * self.torque_nm_per_pa * speed_radps;
+        (brake_w + loss_w) * (1.0 - FUEL_TEST_MARGIN) > limit_w * self.e.eval(c)
+    }
+
     fn max_speed_radps(&self) -> f64 {
         self.max_speed_radps
     }
@@ -237,6 +246,28 @@ pub(crate) mod tests {
 
     fn rel(a: f64, b: f64) -> f64 {
         ((a - b) / b).abs()
+    }
+
+    proptest::proptest! {
+        /// The gear choice's skip test never skips a point that is cheaper
+        /// than the limit (and says so for clearly dearer ones).
+        #[test]
+        fn fuel_test_is_conservative(
+            rpm in 750.0..6700.0_f64,
+            brake_kw in 0.0..110.0_f64,
+            limit_ratio in 0.5..1.5_f64,
+        ) {
+            let engine = r18a();
+            let speed = rpm * RADPS_PER_RPM;
+            let brake_w = brake_kw * 1000.0;
+            let fuel_w = engine.at_speed(speed).fuel_power_w(brake_w / speed);
+            let limit_w = fuel_w * limit_ratio;
+            let exceeds = engine.fuel_exceeds(speed, brake_w, limit_w);
+            proptest::prop_assert!(!exceeds || fuel_w > limit_w);
+            if limit_ratio < 0.999 {
+                proptest::prop_assert!(exceeds);
+            }
+        }
     }
 
     #[test]

@@ -16,10 +16,10 @@ use crate::components::transmission::Shift;
 use crate::components::Glider;
 use crate::error::Result;
 use crate::kinematics::Scheme;
-use crate::powertrain::{AnyPowertrain, Powertrain};
+use crate::powertrain::{AnyPowertrain, ConventionalControl, Powertrain};
 use crate::procedure::Procedure;
 use crate::requirement::{ecocar_requirements, EcocarTargets, Requirement};
-use crate::units::MPS_PER_MPH;
+use crate::units::{MPS_PER_MPH, RADPS_PER_RPM};
 
 /// The built-in EcoCAR glider file (also shipped as `vehicles/glider.toml`).
 pub const ECOCAR_GLIDER_TOML: &str = include_str!("../vehicles/glider.toml");
@@ -55,6 +55,19 @@ impl Default for Simulation {
             fuel_cutoff: true,
             min_rpm_in_gear_rpm: 1200.0,
             wot_dt_s: 0.01,
+        }
+    }
+}
+
+impl Simulation {
+    /// The control settings of a conventional car simulated with these
+    /// settings (shift strategy, idle fuel, fuel cut-off, drivability floor).
+    pub fn conventional_control(&self) -> ConventionalControl {
+        ConventionalControl {
+            shift: self.shift,
+            idle_fuel: self.idle_fuel,
+            fuel_cutoff: self.fuel_cutoff,
+            min_in_gear_radps: self.min_rpm_in_gear_rpm * RADPS_PER_RPM,
         }
     }
 }

@@ -112,14 +112,16 @@ impl EngineSpec {
         })
     }
 
-    /// Launch speed ω_launch for `engine`, rad/s (given, else peak-torque speed).
-    pub fn launch_speed_radps(&self, engine: &impl Engine) -> Result<f64> {
+    /// The launch speed ω_launch the table gives (`launch_rpm`), checked to
+    /// lie between `engine`'s idle and redline, rad/s; `None`: the
+    /// powertrain's default (the peak-torque speed).
+    pub fn given_launch_speed_radps(&self, engine: &impl Engine) -> Result<Option<f64>> {
         match self.launch_rpm {
-            None => Ok(engine.peaks().torque_speed_radps),
+            None => Ok(None),
             Some(rpm) => {
                 let w = rpm * RADPS_PER_RPM;
                 if w >= engine.idle_speed_radps() && w <= engine.max_speed_radps() {
-                    Ok(w)
+                    Ok(Some(w))
                 } else {
                     Err(Error::invalid(
                         "engine.launch_rpm",

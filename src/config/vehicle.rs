@@ -21,12 +21,11 @@ use crate::metrics::{self, Capabilities};
 use crate::powertrain::control::{ControlSettings, Strategy};
 use crate::powertrain::parallel::HybridSettings;
 use crate::powertrain::{
-    AnyPowertrain, Conventional, ConventionalControl, Electric, ElectricalSettings, Parallel,
-    PowertrainKind,
+    AnyPowertrain, Conventional, Electric, ElectricalSettings, Parallel, PowertrainKind,
 };
 use crate::procedure::{Procedure, ProcedureCycle};
 use crate::requirement::{ecocar_requirements, Bound, EcocarTargets, Requirement};
-use crate::units::{MPS_PER_MPH, RADPS_PER_RPM};
+use crate::units::MPS_PER_MPH;
 use crate::vehicle::{Simulation, Vehicle};
 
 /// The vehicle file's tables, as written.
@@ -619,21 +618,15 @@ impl VehicleSpec {
         engine_spec: &EngineSpec,
         transmission: &TransmissionSpec,
     ) -> Result<Conventional> {
-        let engine = engine_spec.build()?;
+        let engine = EngineModel::Willans(engine_spec.build()?);
+        let launch_radps = engine_spec.given_launch_speed_radps(&engine)?;
         let gearbox = transmission.build()?;
         require_non_negative("engine.accessory_w", engine_spec.accessory_w)?;
-        let s = &self.simulation;
-        Ok(Conventional {
-            launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
-            engine: EngineModel::Willans(engine),
-            gearbox,
-            accessory_w: engine_spec.accessory_w,
-            control: ConventionalControl {
-                shift: s.shift,
-                idle_fuel: s.idle_fuel,
-                fuel_cutoff: s.fuel_cutoff,
-                min_in_gear_radps: s.min_rpm_in_gear_rpm * RADPS_PER_RPM,
-            },
+        let control = self.simulation.conventional_control();
+        let conventional = Conventional::new(engine, gearbox, engine_spec.accessory_w, control);
+        Ok(match launch_radps {
+            Some(w) => conventional.with_launch_speed_radps(w),
+            None => conventional,
         })
     }
 
@@ -663,13 +656,13 @@ impl VehicleSpec {
             ));
         }
         let (battery, window) = self.battery(base_dir)?;
-        Ok(Electric {
-            motor: MotorModel::Willans(motor.build()?),
+        Ok(Electric::new(
+            MotorModel::Willans(motor.build()?),
             reduction,
             battery,
             window,
-            electrical: electrical.settings()?,
-        })
+            electrical.settings()?,
+        ))
     }
 
     fn parallel(
@@ -680,7 +673,8 @@ impl VehicleSpec {
         electrical: &ElectricalSpec,
         base_dir: Option<&Path>,
     ) -> Result<Parallel> {
-        let engine = engine_spec.build()?;
+        let engine = EngineModel::Willans(engine_spec.build()?);
+        let launch_radps = engine_spec.given_launch_speed_radps(&engine)?;
         if engine_spec.accessory_w != 0.0 {
             return Err(Error::invalid(
                 "engine.accessory_w",
@@ -689,16 +683,19 @@ impl VehicleSpec {
         }
         let (battery, window) = self.battery(base_dir)?;
         let (hybrid, control) = self.hybrid.clone().unwrap_or_default().settings(window)?;
-        Ok(Parallel {
-            launch_speed_radps: engine_spec.launch_speed_radps(&engine)?,
-            engine: EngineModel::Willans(engine),
-            motor: MotorModel::Willans(motor.build()?),
-            gearbox: transmission.build()?,
+        let parallel = Parallel::new(
+            engine,
+            MotorModel::Willans(motor.build()?),
+            transmission.build()?,
             battery,
             window,
-            electrical: electrical.settings()?,
+            electrical.settings()?,
             hybrid,
             control,
+        );
+        Ok(match launch_radps {
+            Some(w) => parallel.with_launch_speed_radps(w),
+            None => parallel,
         })
     }
 }

@@ -85,6 +85,35 @@ impl EngineStep {
     }
 }
 
+/// The clutch launch speed ω_launch of an engine unless one is given: its
+/// peak-torque speed, rad/s (docs/model.md §5, §6).
+pub fn default_launch_speed_radps(engine: &impl Engine) -> f64 {
+    engine.peaks().torque_speed_radps
+}
+
+impl<E: Engine, T> Conventional<E, T> {
+    /// `engine` through `gearbox` driving a mechanical accessory load of
+    /// `accessory_w` (W), launching at the engine's peak-torque speed
+    /// ([`default_launch_speed_radps`]).
+    pub fn new(engine: E, gearbox: T, accessory_w: f64, control: ConventionalControl) -> Self {
+        Conventional {
+            launch_speed_radps: default_launch_speed_radps(&engine),
+            engine,
+            gearbox,
+            accessory_w,
+            control,
+        }
+    }
+
+    /// The same powertrain launching at `launch_speed_radps`, rad/s.
+    pub fn with_launch_speed_radps(self, launch_speed_radps: f64) -> Self {
+        Conventional {
+            launch_speed_radps,
+            ..self
+        }
+    }
+}
+
 impl<E: Engine, T: Transmission> Conventional<E, T> {
     fn floor_radps(&self, gear: usize) -> f64 {
         let idle = self.engine.idle_speed_radps();

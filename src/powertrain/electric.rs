@@ -51,6 +51,26 @@ pub struct Electric<M = MotorModel, B = BatteryModel, T = Gearbox> {
     pub electrical: ElectricalSettings,
 }
 
+impl<M, B, T> Electric<M, B, T> {
+    /// `motor` through the single reduction `reduction`, fed by `battery`
+    /// within `window`.
+    pub fn new(
+        motor: M,
+        reduction: T,
+        battery: B,
+        window: SocWindow,
+        electrical: ElectricalSettings,
+    ) -> Self {
+        Electric {
+            motor,
+            reduction,
+            battery,
+            window,
+            electrical,
+        }
+    }
+}
+
 impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
     /// Serves one step from state of charge `soc`.
     #[inline]

@@ -11,6 +11,7 @@ mod electric;
 mod files;
 mod hybrid;
 mod kinematics_props;
+mod library;
 mod merge;
 mod mutated_inputs;
 mod outputs;

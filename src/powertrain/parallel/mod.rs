@@ -22,6 +22,7 @@ pub use offer::GearState;
 use super::control::{
     ChargeDepleting, ControlSettings, Controller, CsController, HybridStep, Minimiser, Strategy,
 };
+use super::conventional::default_launch_speed_radps;
 use super::{
     run_steps, Control, CsKnob, CycleTotals, ElectricalSettings, HybridSetup, Machine, Mode, Pass,
     Powertrain, PowertrainMasses, StepLosses, StepOutcome, StepRecord, StepServer, Storage,
@@ -67,6 +68,44 @@ pub struct Parallel<E = EngineModel, M = MotorModel, B = BatteryModel, T = Gearb
     pub hybrid: HybridSettings,
     /// Charge-sustaining strategy and its parameters.
     pub control: ControlSettings,
+}
+
+impl<E: Engine, M, B, T> Parallel<E, M, B, T> {
+    /// `engine` and `motor` at the input of `gearbox`, fed by `battery`
+    /// within `window`, the engine launching at its peak-torque speed in
+    /// full-load runs ([`default_launch_speed_radps`]).
+    #[allow(clippy::too_many_arguments)] // one argument per part; none has a default
+    pub fn new(
+        engine: E,
+        motor: M,
+        gearbox: T,
+        battery: B,
+        window: SocWindow,
+        electrical: ElectricalSettings,
+        hybrid: HybridSettings,
+        control: ControlSettings,
+    ) -> Self {
+        Parallel {
+            launch_speed_radps: default_launch_speed_radps(&engine),
+            engine,
+            motor,
+            gearbox,
+            battery,
+            window,
+            electrical,
+            hybrid,
+            control,
+        }
+    }
+
+    /// The same powertrain with the engine launching at
+    /// `launch_speed_radps`, rad/s.
+    pub fn with_launch_speed_radps(self, launch_speed_radps: f64) -> Self {
+        Parallel {
+            launch_speed_radps,
+            ..self
+        }
+    }
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {

@@ -16,6 +16,7 @@ mod merge;
 mod mutated_inputs;
 mod outputs;
 mod plots;
+mod reference;
 mod report;
 mod seams;
 mod signals;

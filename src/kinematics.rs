@@ -22,6 +22,7 @@ use crate::error::Error;
 
 /// Discretisation scheme of a cycle (MODEL.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Scheme {
     /// Midpoint speed and trapezoidal grade (physical default).

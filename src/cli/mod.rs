@@ -51,6 +51,19 @@ enum Command {
     Report(report::ReportArgs),
 }
 
+/// The help of a `--cycle` option: `what`, the standard cycles it may
+/// name (the names of every [`pevsize::StandardCycle`]) and `default`.
+fn cycle_help(what: &str, default: &str) -> String {
+    let names: Vec<&str> = pevsize::StandardCycle::ALL
+        .iter()
+        .map(|c| c.name())
+        .collect();
+    format!(
+        "{what}: a standard cycle ({}) or a cycle CSV file{default}",
+        names.join(", ")
+    )
+}
+
 /// Runs the CLI and maps the outcome to an exit code.
 pub fn main() -> ExitCode {
     let args = match Args::try_parse() {

@@ -17,23 +17,19 @@ use pevsize::Vehicle;
 pub struct SimulateArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
-    /// Simulate this cycle (standard name or CSV file) instead of the 4-cycle.
-    #[arg(long)]
+    #[arg(long, value_name = "NAME|FILE.csv", help = super::cycle_help(
+        "Simulate this cycle instead of the 4-cycle", ""
+    ))]
     cycle: Option<String>,
     /// Write the per-step trace of the cycle (--cycle, default udds505) here.
     #[arg(long, value_name = "OUT.csv")]
     trace: Option<PathBuf>,
     /// Charge-sustaining strategy of a hybrid; overrides `[hybrid] strategy`.
-    #[arg(long, value_parser = parse_strategy)]
+    #[arg(long, value_enum)]
     strategy: Option<Strategy>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
-}
-
-fn parse_strategy(text: &str) -> Result<Strategy, String> {
-    text.parse()
-        .map_err(|_| format!("expected ecms or thermostat, got `{text}`"))
 }
 
 /// Runs the simulation and renders it.

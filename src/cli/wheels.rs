@@ -14,16 +14,11 @@ pub struct WheelsArgs {
     /// Vehicle file; the built-in EcoCAR glider when omitted.
     vehicle: Option<PathBuf>,
     /// Discretisation scheme; overrides the file's `[simulation] scheme`.
-    #[arg(long, value_parser = parse_scheme)]
+    #[arg(long, value_enum)]
     scheme: Option<Scheme>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
-}
-
-fn parse_scheme(text: &str) -> Result<Scheme, String> {
-    text.parse()
-        .map_err(|_| format!("expected midpoint or backward, got `{text}`"))
 }
 
 /// (label, CSV name, decimals, getter) of each §4 row.

@@ -9,6 +9,7 @@ mod docs;
 mod edges;
 mod electric;
 mod files;
+mod help;
 mod hybrid;
 mod kinematics_props;
 mod library;

@@ -19,10 +19,12 @@ use pevsize::sweep::{FrontKind, Summary};
 pub struct FrontArgs {
     /// Output folder of `pevsize sweep` (front.csv, summary.json, all.csv if written).
     dir: PathBuf,
-    /// Metric (or swept field) on the x axis [default: the first objective].
+    /// Column of front.csv on the x axis: a metric (energy_wh_per_km,
+    /// accel_0_60_mph_s, test_mass_kg, …) or a swept field
+    /// (engine.displacement_l, …) [default: the first objective].
     #[arg(long, value_name = "METRIC")]
     x: Option<String>,
-    /// Metric (or swept field) on the y axis [default: the second objective].
+    /// Column of front.csv on the y axis, as for --x [default: the second objective].
     #[arg(long, value_name = "METRIC")]
     y: Option<String>,
     /// SVG file to write [default: DIR/front.svg].

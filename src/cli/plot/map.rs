@@ -22,8 +22,9 @@ use pevsize::Vehicle;
 pub struct MapPlotArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
-    /// Cycle whose operating points are drawn (standard name or CSV file) [default: udds505].
-    #[arg(long)]
+    #[arg(long, value_name = "NAME|FILE.csv", help = crate::cli::cycle_help(
+        "Cycle whose operating points are drawn", " [default: udds505]"
+    ))]
     cycle: Option<String>,
     /// Map a hybrid's motor instead of its engine.
     #[arg(long)]

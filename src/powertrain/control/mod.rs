@@ -132,6 +132,7 @@ pub trait Controller {
 
 /// The charge-sustaining strategy named in `[hybrid] strategy`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Strategy {
     /// Equivalent-consumption minimisation.

@@ -1,7 +1,8 @@
 //! Battery: cell tables over SOC, a series–parallel pack, and its steps
 //! (MODEL.md §11).
 //!
-//! Cell ([`CellSpec`], [`Cell`], in the `cell` submodule): capacity Q (Ah),
+//! Cell ([`Cell`], in the `cell` submodule; read from files as
+//! [`CellSpec`](crate::config::components::CellSpec)): capacity Q (Ah),
 //! open-circuit voltage OCV(SOC), charge and discharge resistances R_chg(SOC),
 //! R_dis(SOC) (linear in SOC, held at the ends; mΩ in files, Ω inside),
 //! voltage limits [V_min, V_max], current limit I_max, mass. Pack

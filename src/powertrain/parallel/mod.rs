@@ -6,9 +6,11 @@
 //! engine and motor), regenerative braking (clutch open) and standstill
 //! (engine off). How propulsion steps are served is the energy management's
 //! choice ([`crate::powertrain::control`]): this module offers it the gears
-//! and the feasible splits ([`SplitOffer`]), serves braking and standstill,
-//! and falls back to full load of both machines when no split can meet the
-//! demand (a trace miss, its deficit measured at the wheel).
+//! and the feasible splits
+//! ([`SplitOffer`](crate::powertrain::control::SplitOffer)), serves braking
+//! and standstill, and falls back to full load of both machines when no
+//! split can meet the demand (a trace miss, its deficit measured at the
+//! wheel).
 //!
 //! At a fixed input speed both Willans models are affine in torque (the
 //! motor with a kink at zero torque), and the battery's chemical power is a

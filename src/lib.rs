@@ -81,15 +81,18 @@
 //!
 //! Each layer uses only the ones before it:
 //!
-//! * [`cycle`], [`kinematics`], [`table`], [`units`]: data and numerics;
+//! * [`cycle`], [`kinematics`], [`table`], [`units`], [`fit`]: data and
+//!   numerics (least-squares fits of model coefficients to measured data);
 //! * [`components`]: road load, engines, motors, batteries, transmissions,
 //!   fuel — each a trait with its models;
 //! * [`powertrain`]: the [`powertrain::Powertrain`] trait, the architectures,
 //!   their energy management, the one cycle runner;
 //! * [`vehicle`], [`procedure`], [`requirement`]: a whole vehicle, its test
-//!   procedure and its requirements;
+//!   procedure (presets: EcoCAR, EPA combined, WLTP, NEDC) and its
+//!   requirements;
 //! * [`sim`]: free functions over a vehicle — evaluation, the hybrid
-//!   procedure, range, performance, traces, maps, the "at the wheels" table;
+//!   procedure, range, phase results and label figures, performance,
+//!   traces, maps, the "at the wheels" table;
 //! * [`metrics`]: the named metrics and the requirement checks;
 //! * [`config`]: vehicle files, their schema and the typed parameters;
 //! * [`sweep`]: design problems and the grid solver, Pareto fronts, shards.
@@ -112,6 +115,7 @@ pub mod components;
 pub mod config;
 pub mod cycle;
 pub mod error;
+pub mod fit;
 pub mod kinematics;
 pub mod metrics;
 pub mod powertrain;

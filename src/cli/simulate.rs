@@ -1,5 +1,6 @@
 //! `pevsize simulate`: mass breakdown, performance, per-cycle and weighted
-//! energy and requirements of one vehicle; optionally a per-step trace.
+//! energy, the procedure's label figures and requirements of one vehicle;
+//! optionally a per-step trace.
 
 use std::path::{Path, PathBuf};
 
@@ -8,8 +9,9 @@ use anyhow::Context;
 use super::output::{csv_text, fixed, json_text, text_table, Format};
 use pevsize::cycle::load_cycle;
 use pevsize::powertrain::control::Strategy;
-use pevsize::procedure::PreparedCycle;
+use pevsize::procedure::{PreparedCycle, Procedure, PRESETS};
 use pevsize::sim::evaluate::VehicleReport;
+use pevsize::sim::label::LabelReport;
 use pevsize::Vehicle;
 
 /// Arguments of `pevsize simulate`.
@@ -18,10 +20,15 @@ pub struct SimulateArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
     #[arg(long, value_name = "NAME|FILE.csv", help = super::cycle_help(
-        "Simulate this cycle instead of the 4-cycle", ""
+        "Simulate this cycle instead of the vehicle's test procedure", ""
     ))]
     cycle: Option<String>,
-    /// Write the per-step trace of the cycle (--cycle, default udds505) here.
+    /// Run this test procedure (ecocar, epa_combined, wltp, nedc) instead of
+    /// the vehicle file's `[procedure]`.
+    #[arg(long, value_name = "NAME", conflicts_with = "cycle")]
+    procedure: Option<String>,
+    /// Write the per-step trace of the cycle (--cycle, default the
+    /// procedure's first) here.
     #[arg(long, value_name = "OUT.csv")]
     trace: Option<PathBuf>,
     /// Charge-sustaining strategy of a hybrid; overrides `[hybrid] strategy`.
@@ -30,6 +37,16 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
+}
+
+/// The preset `name` of a `--procedure` option.
+pub(super) fn preset(name: &str) -> anyhow::Result<Procedure> {
+    Procedure::preset(name).map_err(|_| {
+        anyhow::anyhow!(
+            "--procedure: unknown preset `{name}` (presets: {})",
+            PRESETS.join(", ")
+        )
+    })
 }
 
 /// Runs the simulation and renders it.
@@ -45,6 +62,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
                 "--strategy: only a hybrid (engine + motor) has an energy-management strategy"
             );
         }
+    }
+    if let Some(name) = &args.procedure {
+        vehicle.procedure = preset(name)?;
     }
     let single = match &args.cycle {
         Some(name) => Some(prepared_cycle(&vehicle, Some(name))?),
@@ -75,8 +95,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
     }
 }
 
-/// Cycle `name` (standard name or CSV file; default udds505) prepared for
-/// the vehicle's scheme and step.
+/// Cycle `name` (standard name or CSV file; default the first of the
+/// vehicle's procedure, udds505 under EcoCAR) prepared for the vehicle's
+/// scheme and step.
 pub(super) fn prepared_cycle(
     vehicle: &Vehicle,
     name: Option<&str>,
@@ -84,7 +105,10 @@ pub(super) fn prepared_cycle(
     let (scheme, dt_s) = (vehicle.simulation.scheme, vehicle.simulation.dt_s);
     Ok(match name {
         Some(name) => PreparedCycle::new(&load_cycle(name)?, 0.0, scheme, dt_s)?,
-        None => PreparedCycle::standard(pevsize::StandardCycle::Udds505, scheme, dt_s)?,
+        None => {
+            let first = vehicle.procedure.cycles.first().context("no cycle")?;
+            PreparedCycle::new(&first.cycle, first.weight, scheme, dt_s)?
+        }
     })
 }
 
@@ -164,6 +188,10 @@ fn table(report: &VehicleReport) -> anyhow::Result<String> {
     text.push_str(&text_table(&["performance", ""], &perf_rows));
     text.push('\n');
     text.push_str(&cycle_table(report)?);
+    if let Some(label) = &report.label {
+        text.push('\n');
+        text.push_str(&label_table(label)?);
+    }
     if let Some(requirements) = &report.requirements {
         let rows: Vec<Vec<String>> = requirements
             .iter()
@@ -204,15 +232,41 @@ fn cycle_table(report: &VehicleReport) -> anyhow::Result<String> {
     if report.weighted.is_some() {
         columns.push(("weighted", &json["weighted"]));
     }
+    let mut rows = number_rows(&columns);
+    let mut drivable = vec!["drivable".to_string()];
+    drivable.extend(columns.iter().map(|(_, c)| match c["drivable"].as_bool() {
+        Some(true) => "yes".into(),
+        Some(false) => "NO".into(),
+        None => String::new(),
+    }));
+    rows.push(drivable);
+    Ok(columns_table("cycle", &columns, &rows))
+}
+
+/// The label figures, one column per label column.
+fn label_table(label: &LabelReport) -> anyhow::Result<String> {
+    let json = serde_json::to_value(label)?;
+    let columns: Vec<(&str, &serde_json::Value)> = label
+        .columns
+        .iter()
+        .map(|(name, _)| (name.as_str(), &json["columns"][name]))
+        .filter(|(_, figures)| !figures.is_null())
+        .collect();
+    let title = format!("{} label", label.procedure);
+    Ok(columns_table(&title, &columns, &number_rows(&columns)))
+}
+
+/// One row per numeric field found in any of the JSON `columns`.
+fn number_rows(columns: &[(&str, &serde_json::Value)]) -> Vec<Vec<String>> {
     let mut quantities: Vec<&str> = Vec::new();
-    for (_, column) in &columns {
+    for (_, column) in columns {
         for (key, value) in column.as_object().into_iter().flatten() {
             if value.is_number() && !quantities.contains(&key.as_str()) {
                 quantities.push(key);
             }
         }
     }
-    let mut rows: Vec<Vec<String>> = quantities
+    quantities
         .iter()
         .map(|q| {
             let mut row = vec![q.to_string()];
@@ -223,17 +277,18 @@ fn cycle_table(report: &VehicleReport) -> anyhow::Result<String> {
             );
             row
         })
-        .collect();
-    let mut drivable = vec!["drivable".to_string()];
-    drivable.extend(columns.iter().map(|(_, c)| match c["drivable"].as_bool() {
-        Some(true) => "yes".into(),
-        Some(false) => "NO".into(),
-        None => String::new(),
-    }));
-    rows.push(drivable);
-    let mut header = vec!["cycle"];
+        .collect()
+}
+
+/// `rows` under a header of `title` and the columns' names.
+fn columns_table(
+    title: &str,
+    columns: &[(&str, &serde_json::Value)],
+    rows: &[Vec<String>],
+) -> String {
+    let mut header = vec![title];
     header.extend(columns.iter().map(|(n, _)| *n));
-    Ok(text_table(&header, &rows))
+    text_table(&header, rows)
 }
 
 /// Six significant digits, without exponent for everyday magnitudes.

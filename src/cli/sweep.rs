@@ -2,7 +2,8 @@
 //! `pevsize merge` (shard outputs into the front of their union).
 //!
 //! Output folder: `-o DIR`, by default `sweep-out/<file stem>/` in the
-//! vehicle file's folder; a shard K of N writes into its subfolder
+//! vehicle file's folder (`sweep-out/<file stem>.<procedure>/` under
+//! `--procedure`); a shard K of N writes into its subfolder
 //! `shard-K-of-N/`, so that `merge DIR/shard-* -o DIR` finds every shard
 //! and puts the merged front where the unsharded run would. The folder
 //! receives `front.csv`, `all.csv` (with `--all`) and, last, `summary.json`,
@@ -35,6 +36,10 @@ pub struct SweepArgs {
     /// Output folder [default: sweep-out/<file stem>/ next to the vehicle file].
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Evaluate every design under this test procedure (ecocar,
+    /// epa_combined, wltp, nedc) instead of the file's `[procedure]`.
+    #[arg(long, value_name = "NAME")]
+    procedure: Option<String>,
     /// Worker threads [default: one per core].
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -142,12 +147,15 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
     if threads > MAX_THREADS {
         bail!("--threads {threads}: at most {MAX_THREADS} worker threads");
     }
-    let sweep = Sweep::from_file(&args.vehicle)?;
+    if let Some(name) = &args.procedure {
+        super::simulate::preset(name)?;
+    }
+    let sweep = Sweep::from_file_under(&args.vehicle, args.procedure.as_deref())?;
     let shard = args.shard.map(ShardArg::resolve).transpose()?;
     let mut out = args
         .out
         .clone()
-        .unwrap_or_else(|| default_out(&args.vehicle));
+        .unwrap_or_else(|| default_out(&args.vehicle, args.procedure.as_deref()));
     if let Some(shard) = shard {
         out.push(shard_folder(shard));
     }
@@ -208,9 +216,13 @@ fn command_line() -> String {
     words.join(" ")
 }
 
-/// `sweep-out/<stem>/` in the vehicle file's folder.
-pub fn default_out(vehicle: &Path) -> PathBuf {
-    let stem = pevsize::config::file_stem(vehicle);
+/// `sweep-out/<stem>/` in the vehicle file's folder (`<stem>.<procedure>`
+/// under a `--procedure`).
+pub fn default_out(vehicle: &Path, procedure: Option<&str>) -> PathBuf {
+    let mut stem = pevsize::config::file_stem(vehicle);
+    if let Some(procedure) = procedure {
+        stem = format!("{stem}.{procedure}");
+    }
     let dir = vehicle.parent().unwrap_or(Path::new(""));
     dir.join("sweep-out").join(stem)
 }
@@ -439,7 +451,7 @@ fn rerun_hint(coverage: &Coverage, dirs: &[PathBuf]) -> String {
 
 /// The header and front of a sweep output folder, with its summary.
 pub(super) fn read_shard(dir: &Path) -> anyhow::Result<(Vec<String>, ShardFront)> {
-    let text = std::fs::read_to_string(dir.join(SUMMARY))
+    let text = pevsize::config::read_text(&dir.join(SUMMARY))
         .with_context(|| format!("cannot read {SUMMARY}"))?;
     let summary: Summary =
         serde_json::from_str(&text).with_context(|| format!("{SUMMARY} is not a sweep summary"))?;

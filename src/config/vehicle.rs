@@ -9,12 +9,11 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::components::{BatterySpec, EngineSpec, MotorSpec, TransmissionSpec};
+use super::glider::GliderSpec;
 use crate::components::battery::{BatteryModel, SocWindow};
 use crate::components::engine::EngineModel;
 use crate::components::fuel::Fuel;
-use crate::components::motor::MotorModel;
 use crate::components::transmission::Transmission;
-use crate::components::Glider;
 use crate::cycle::load_cycle;
 use crate::error::{require_at_least, require_non_negative, require_positive, Error, Result};
 use crate::metrics::{self, Capabilities};
@@ -39,7 +38,7 @@ pub struct VehicleSpec {
     /// `[powertrain]`: the kind.
     pub powertrain: Option<PowertrainSpec>,
     /// `[glider]`.
-    pub glider: Glider,
+    pub glider: GliderSpec,
     /// `[simulation]`.
     #[serde(default)]
     pub simulation: Simulation,
@@ -200,7 +199,7 @@ impl HybridSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProcedureSpec {
-    /// A named procedure (`ecocar`).
+    /// A named procedure (`ecocar`, `epa_combined`, `wltp`, `nedc`).
     pub preset: Option<String>,
     /// Cycles (standard names or CSV files relative to the vehicle file)
     /// with weights on per-distance results.
@@ -227,12 +226,7 @@ impl ProcedureSpec {
                 "give either `preset` or `cycles`, not both",
             )),
             (Some(preset), None) => {
-                let mut procedure = Procedure::preset(preset)?;
-                if let Some(range) = &self.range_cycle {
-                    procedure = Procedure::custom(procedure.cycles, Some(range.clone()))?;
-                    procedure.name = preset.clone();
-                }
-                Ok(procedure)
+                Procedure::preset(preset)?.with_range_cycle(self.range_cycle.clone())
             }
             (None, Some(cycles)) => {
                 let cycles = cycles
@@ -242,10 +236,7 @@ impl ProcedureSpec {
                         let cycle = load_cycle(&c.cycle).map_err(|e| {
                             Error::invalid(format!("procedure.cycles[{i}].cycle"), e.to_string())
                         })?;
-                        Ok(ProcedureCycle {
-                            cycle: cycle.into(),
-                            weight: c.weight,
-                        })
+                        Ok(ProcedureCycle::new(cycle, c.weight))
                     })
                     .collect::<Result<_>>()?;
                 Procedure::custom(cycles, self.range_cycle.clone())
@@ -498,7 +489,7 @@ impl VehicleSpec {
     /// file has no `name`; cell files are read relative to `base_dir`
     /// (`None`: only absolute paths are allowed).
     pub fn build(&self, default_name: &str, base_dir: Option<&Path>) -> Result<Vehicle> {
-        self.glider.validate()?;
+        let glider = self.glider.build()?;
         self.simulation.validate()?;
         require_non_negative("extra_mass_kg", self.extra_mass_kg)?;
         let fuel = self.fuel.clone().unwrap_or_default();
@@ -516,7 +507,7 @@ impl VehicleSpec {
             .clone()
             .unwrap_or_else(|| default_name.to_string());
         let r = &self.requirements;
-        let mut builder = Vehicle::builder(name, self.glider.clone())
+        let mut builder = Vehicle::builder(name, glider)
             .simulation(self.simulation.clone())
             .fuel(fuel)
             .procedure(procedure)
@@ -582,7 +573,11 @@ impl VehicleSpec {
                 let engine = engine
                     .as_ref()
                     .ok_or_else(|| Error::invalid("engine", "is missing"))?;
-                AnyPowertrain::Conventional(Box::new(self.conventional(engine, transmission)?))
+                AnyPowertrain::Conventional(Box::new(self.conventional(
+                    engine,
+                    transmission,
+                    base_dir,
+                )?))
             }
             PowertrainKind::Electric => {
                 let motor = motor
@@ -617,8 +612,9 @@ impl VehicleSpec {
         &self,
         engine_spec: &EngineSpec,
         transmission: &TransmissionSpec,
+        base_dir: Option<&Path>,
     ) -> Result<Conventional> {
-        let engine = EngineModel::Willans(engine_spec.build()?);
+        let engine = self.engine_model(engine_spec, base_dir)?;
         let launch_radps = engine_spec.given_launch_speed_radps(&engine)?;
         let gearbox = transmission.build()?;
         require_non_negative("engine.accessory_w", engine_spec.accessory_w)?;
@@ -628,6 +624,16 @@ impl VehicleSpec {
             Some(w) => conventional.with_launch_speed_radps(w),
             None => conventional,
         })
+    }
+
+    /// The engine, a map engine's fuel flow at the `[fuel]` table's
+    /// heating value unless the engine gives its own.
+    fn engine_model(&self, spec: &EngineSpec, base_dir: Option<&Path>) -> Result<EngineModel> {
+        let lhv_mj_per_kg = self.fuel.as_ref().map_or_else(
+            || crate::components::fuel::Fuel::default().lhv_mj_per_kg,
+            |f| f.lhv_mj_per_kg,
+        );
+        spec.build(lhv_mj_per_kg, base_dir)
     }
 
     fn battery(&self, base_dir: Option<&Path>) -> Result<(BatteryModel, SocWindow)> {
@@ -657,7 +663,7 @@ impl VehicleSpec {
         }
         let (battery, window) = self.battery(base_dir)?;
         Ok(Electric::new(
-            MotorModel::Willans(motor.build()?),
+            motor.build(base_dir)?,
             reduction,
             battery,
             window,
@@ -673,7 +679,7 @@ impl VehicleSpec {
         electrical: &ElectricalSpec,
         base_dir: Option<&Path>,
     ) -> Result<Parallel> {
-        let engine = EngineModel::Willans(engine_spec.build()?);
+        let engine = self.engine_model(engine_spec, base_dir)?;
         let launch_radps = engine_spec.given_launch_speed_radps(&engine)?;
         if engine_spec.accessory_w != 0.0 {
             return Err(Error::invalid(
@@ -685,7 +691,7 @@ impl VehicleSpec {
         let (hybrid, control) = self.hybrid.clone().unwrap_or_default().settings(window)?;
         let parallel = Parallel::new(
             engine,
-            MotorModel::Willans(motor.build()?),
+            motor.build(base_dir)?,
             transmission.build()?,
             battery,
             window,

@@ -244,12 +244,74 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         } else {
             lock
         };
+        // Outside idle..redline the engine has no full-load torque: skip the
+        // model (exactly what evaluating it would give).
+        if !(speed >= self.engine.idle_speed_radps() && speed <= self.engine.max_speed_radps()) {
+            return None;
+        }
         let point = self.engine.at_speed(speed);
         (point.max_torque_nm() > 0.0).then(|| FullLoad {
             lock,
             point,
             clutch_nm: point.max_torque_nm() - self.accessory_w / speed,
         })
+    }
+
+    /// Full-load tractive force in `gear` at road speed `speed_mps`, N: the
+    /// engine's full-load torque after the accessory load through the
+    /// gearbox (first gear slipping at ω_launch below it), 0 outside
+    /// idle..redline.
+    #[inline(always)]
+    fn full_load_force_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> f64 {
+        let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
+        let speed = if gear == 0 {
+            lock.max(self.launch_speed_radps)
+        } else {
+            lock
+        };
+        let max_torque_nm = self.engine.max_torque_nm(speed);
+        if max_torque_nm > 0.0 {
+            let clutch_nm = max_torque_nm - self.accessory_w / speed;
+            self.gearbox.wheel_force_n(gear, clutch_nm, r_w)
+        } else {
+            0.0
+        }
+    }
+
+    /// The best gear's full-load force at `speed_mps`, N: the maximum of
+    /// [`Conventional::full_load_force_n`] over the gears, with two
+    /// divisions per call instead of three per gear, and no gear evaluated
+    /// whose peak-torque force cannot beat the best so far.
+    #[inline]
+    fn best_full_load_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
+        let bound_nm = self.engine.peaks().torque_nm * (1.0 + 1e-9);
+        let (inv_r, inv_v) = (1.0 / r_w, 1.0 / speed_mps);
+        let eta = self.gearbox.efficiency();
+        let mut best: f64 = 0.0;
+        for gear in 0..self.gearbox.gear_count() {
+            let ratio = self.gearbox.ratio(gear);
+            let force_per_nm = ratio * eta * inv_r;
+            if bound_nm * force_per_nm <= best {
+                continue;
+            }
+            let lock = ratio * speed_mps * inv_r;
+            let slipping = gear == 0 && lock < self.launch_speed_radps;
+            let speed = if slipping {
+                self.launch_speed_radps
+            } else {
+                lock
+            };
+            let max_torque_nm = self.engine.max_torque_nm(speed);
+            if max_torque_nm > 0.0 {
+                let accessory_nm = if slipping {
+                    self.accessory_w / speed
+                } else {
+                    self.accessory_w * self.gearbox.inverse_ratio(gear) * r_w * inv_v
+                };
+                best = best.max((max_torque_nm - accessory_nm) * force_per_nm);
+            }
+        }
+        best
     }
 
     /// Full load in the gear with the most full-load wheel power (trace miss).
@@ -523,15 +585,11 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// with `lowest` shift, the report's gear. First gear slips at ω_launch
     /// while its lock-up speed is below it.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        let force_in = |gear: usize| {
-            self.max_tractive_force_in_gear_n(gear, speed_mps, r_w)
-                .unwrap_or(0.0)
-        };
         match self.control.shift {
-            Shift::Economy => (0..self.gearbox.gear_count())
-                .map(force_in)
-                .fold(0.0, f64::max),
-            Shift::Lowest => force_in(self.report_gear(speed_mps, r_w)),
+            Shift::Economy => self.best_full_load_force_n(speed_mps, r_w),
+            Shift::Lowest => {
+                self.full_load_force_n(self.report_gear(speed_mps, r_w), speed_mps, r_w)
+            }
         }
     }
 
@@ -541,9 +599,6 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     }
 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
-        (gear < self.gearbox.gear_count()).then(|| {
-            self.full_load(gear, speed_mps, r_w)
-                .map_or(0.0, |f| self.gearbox.wheel_force_n(gear, f.clutch_nm, r_w))
-        })
+        (gear < self.gearbox.gear_count()).then(|| self.full_load_force_n(gear, speed_mps, r_w))
     }
 }

@@ -102,7 +102,13 @@ fn crossing_share(before: f64, after: f64, stop: f64) -> f64 {
 impl CycleTotals {
     /// Adds a step (a `share` of it); `started` when the engine started in it.
     #[inline]
-    fn add(&mut self, record: &StepRecord<'_>, share: f64, started: bool, start_fuel_j: f64) {
+    pub(crate) fn add(
+        &mut self,
+        record: &StepRecord<'_>,
+        share: f64,
+        started: bool,
+        start_fuel_j: f64,
+    ) {
         let (step, s) = (record.step, record.outcome);
         let dt = step.dt_s * share;
         if started {

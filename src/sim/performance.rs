@@ -76,7 +76,13 @@ pub fn acceleration_times<const N: usize>(
 ) -> [Option<f64>; N] {
     let top = targets_mps.iter().copied().fold(0.0, f64::max);
     let mut times = [None; N];
+    // The lowest target not yet reached: most steps reach none.
+    let mut next = targets_mps.iter().copied().fold(f64::INFINITY, f64::min);
     acceleration_run(traction, road, mass_kg, test, top, |step| {
+        if step.v_end_mps < next {
+            return;
+        }
+        next = f64::INFINITY;
         for (slot, &target) in times.iter_mut().zip(&targets_mps) {
             if slot.is_none() && step.v_end_mps >= target {
                 *slot = Some(
@@ -84,6 +90,9 @@ pub fn acceleration_times<const N: usize>(
                         + step.dt_s * (target - step.v_start_mps)
                             / (step.v_end_mps - step.v_start_mps),
                 );
+            }
+            if slot.is_none() {
+                next = next.min(target);
             }
         }
     });
@@ -115,11 +124,11 @@ pub fn acceleration_run(
     mut observe: impl FnMut(WotStep),
 ) {
     let r_w = road.wheel_radius_m();
-    let inertia_kg = mass_kg * road.inertia_factor();
+    let per_inertia_kg = 1.0 / (mass_kg * road.inertia_factor());
     let (mut t, mut v) = (0.0, 0.0);
     while v < until_mps && t < test.max_time_s {
         let resistance_n = road.moving_terms(v, 0.0, 1.0).force_n(mass_kg);
-        let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) / inertia_kg;
+        let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) * per_inertia_kg;
         if accel <= 0.0 {
             break;
         }
@@ -138,8 +147,11 @@ pub fn acceleration_run(
 /// Highest speed with tractive force ≥ road load on the flat, m/s (to 1e-6 m/s).
 pub fn top_speed_mps(traction: &impl Traction, road: &impl RoadLoad, mass_kg: f64) -> f64 {
     /// Scan step below the speed limit, m/s (coarser only for limits beyond
-    /// `MAX_SCAN_STEPS` of it, so the scan is bounded).
-    const SCAN_STEP_MPS: f64 = 0.05;
+    /// `MAX_SCAN_STEPS` of it, so the scan is bounded); the bracket found is
+    /// then bisected. A stretch where the envelope beats the road load
+    /// shorter than this below a higher stretch that does not would be
+    /// missed: gear and machine-limit steps are wider.
+    const SCAN_STEP_MPS: f64 = 0.25;
     const MAX_SCAN_STEPS: f64 = 20_000.0;
     /// Bisection steps: halving any double bracket to 1e-7 m/s takes fewer.
     const MAX_BISECTIONS: usize = 1100;
@@ -230,7 +242,7 @@ mod tests {
     #[test]
     fn constant_force_acceleration_matches_euler_by_hand() {
         let g = Glider {
-            cda_m2: 1e-12,
+            quadratic_n_per_mps2: 0.0,
             crr: 0.0,
             ..glider()
         };

@@ -41,20 +41,26 @@ fn every_option_with_a_fixed_set_of_values_lists_them() {
         "us06",
     ];
     let formats = ["table", "csv", "json"];
-    let cases: [(&[&str], &str, &[&str]); 9] = [
+    let presets = pevsize::procedure::PRESETS;
+    let cases: [(&[&str], &str, &[&str]); 14] = [
         (&["wheels"], "--scheme", &["midpoint", "backward"]),
         (&["wheels"], "--format", &formats),
         (&["cycles"], "--format", &formats),
         (&["simulate"], "--format", &formats),
         (&["simulate"], "--strategy", &["ecms", "thermostat"]),
         (&["simulate"], "--cycle", &cycles),
-        (&["plot", "map"], "--cycle", &cycles),
+        (&["simulate"], "--procedure", &presets),
+        (&["sweep"], "--procedure", &presets),
         (&["sweep"], "--shard", &["K/N", "auto"]),
+        (&["plot", "map"], "--cycle", &cycles),
         (
             &["plot", "front"],
             "--x",
             &["energy_wh_per_km", "engine.displacement_l"],
         ),
+        (&["fit", "engine"], "--format", &formats),
+        (&["fit", "motor"], "--format", &formats),
+        (&["fit", "coastdown"], "--format", &formats),
     ];
     for (command, option, values) in cases {
         let help = options(command);

@@ -1,6 +1,7 @@
 //! Integration tests: golden values from MODEL.md, invariants, and the CLI
 //! run on the shipped files.
 
+mod alloc;
 mod bad_inputs;
 mod cli;
 mod common;
@@ -9,14 +10,17 @@ mod docs;
 mod edges;
 mod electric;
 mod files;
+mod fit;
 mod help;
 mod hybrid;
 mod kinematics_props;
 mod library;
+mod maps;
 mod merge;
 mod mutated_inputs;
 mod outputs;
 mod plots;
+mod procedures;
 mod reference;
 mod report;
 mod seams;

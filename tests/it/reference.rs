@@ -114,8 +114,13 @@ fn samples(path: &str, kind: &str) -> Vec<Value> {
         "bool" => vec![Value::Boolean(true)],
         "string" => vec![entry_value(path).unwrap_or_else(|| Value::String("x".into()))],
         "[float]" => vec![array(vec![Value::Float(1.0), Value::Float(2.0)])],
+        "[[float]]" => vec![array(vec![array(vec![
+            Value::Float(1.0),
+            Value::Float(2.0),
+        ])])],
         "[string]" => vec![array(vec![Value::String("x".into())])],
         "[table]" => vec![array(vec![array_entry(path)])],
+        "table" => vec![Value::Table(Table::new())],
         "string or table" => vec![Value::String("x".into()), Value::Table(Table::new())],
         "[string or table]" => vec![array(vec![Value::String("x".into()), array_entry(path)])],
         other => panic!("{REFERENCE}: `{path}` has the type `{other}`, not one of its legend"),
@@ -251,21 +256,72 @@ fn fields_of(file: &str, path: &str) -> Vec<String> {
         .collect()
 }
 
+/// Value columns the one map reader parses for engines and motors alike,
+/// refused for the other machine (the next test): not keys of its table.
+const OTHER_MACHINES_COLUMNS: [&str; 4] = [
+    "engine.fuel_map.efficiency",
+    "engine.fuel_map.electrical_power_w",
+    "motor.efficiency_map.fuel_g_per_s",
+    "motor.efficiency_map.bsfc_g_per_kwh",
+];
+
+#[test]
+fn a_map_with_the_other_machines_column_is_refused() {
+    let grid = |column: &str| {
+        format!(
+            "{{ speed_rpm = [0.0, 7000.0], torque_nm = [-100.0, 100.0], {column} = [[1.0, 1.0], [1.0, 1.0]] }}"
+        )
+    };
+    for path in OTHER_MACHINES_COLUMNS {
+        let (table, column) = path.rsplit_once('.').unwrap();
+        let (machine, map) = table.split_once('.').unwrap();
+        let (file, overlay) = if machine == "engine" {
+            (
+                "hrv_map.toml",
+                format!("[engine]\n{map} = {}", grid(column)),
+            )
+        } else {
+            let curve = "{ speed_rpm = [0.0, 7000.0], max_torque_nm = [100.0, 100.0] }";
+            let motor = format!(
+                "model = \"map\"\n{map} = {}\nmax_torque = {curve}",
+                grid(column)
+            );
+            ("phev.toml", format!("[motor]\n{motor}"))
+        };
+        let mut base = load_table(&vehicle(file)).unwrap();
+        if machine == "motor" {
+            base.remove("motor");
+        }
+        config::merge_into(&mut base, config::parse_table(&overlay).unwrap());
+        let message = load(path, base).expect("refused");
+        assert!(
+            message.contains(table) && message.contains("value column"),
+            "{path}: {message}"
+        );
+    }
+}
+
 #[test]
 fn every_key_the_loader_accepts_is_in_the_reference() {
     let listed: Vec<String> = keys().into_iter().map(|k| k.path).collect();
     let documented = |path: &str| {
-        listed.iter().any(|k| {
-            k == path || k.starts_with(&format!("{path}.")) || k.starts_with(&format!("{path}[]"))
-        })
+        OTHER_MACHINES_COLUMNS.contains(&path)
+            || listed.iter().any(|k| {
+                k == path
+                    || k.starts_with(&format!("{path}."))
+                    || k.starts_with(&format!("{path}[]"))
+            })
     };
     let tables = [
         ("hrv.toml", ""),
         ("hrv.toml", "powertrain"),
         ("hrv.toml", "glider"),
+        ("hrv.toml", "glider.road_load"),
         ("hrv.toml", "simulation"),
         ("hrv.toml", "engine"),
         ("hrv.toml", "engine.reference"),
+        ("hrv.toml", "engine.fuel_map"),
+        ("hrv.toml", "engine.full_load"),
         ("hrv.toml", "transmission"),
         ("hrv.toml", "fuel"),
         ("hrv.toml", "procedure"),
@@ -273,6 +329,8 @@ fn every_key_the_loader_accepts_is_in_the_reference() {
         ("hrv.toml", "requirements"),
         ("hrv.toml", "requirements.checks[]"),
         ("phev.toml", "motor"),
+        ("phev.toml", "motor.efficiency_map"),
+        ("phev.toml", "motor.max_torque"),
         ("phev.toml", "battery"),
         ("phev.toml", "battery.cell"),
         ("phev.toml", "electrical"),

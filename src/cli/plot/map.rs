@@ -23,7 +23,7 @@ pub struct MapPlotArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
     #[arg(long, value_name = "NAME|FILE.csv", help = crate::cli::cycle_help(
-        "Cycle whose operating points are drawn", " [default: udds505]"
+        "Cycle whose operating points are drawn", " [default: the procedure's first, udds505]"
     ))]
     cycle: Option<String>,
     /// Map a hybrid's motor instead of its engine.
@@ -104,7 +104,7 @@ struct MapGrid {
 
 impl MapGrid {
     fn new(machine: &dyn pevsize::components::Mappable) -> Self {
-        let points = efficiency_map(machine, SPEEDS, TORQUES);
+        let points = efficiency_map(machine, SPEEDS, TORQUES, None);
         let columns: Vec<_> = points.chunks(TORQUES).collect();
         let n = columns.len();
         let mut efficiency = vec![0.0; n * (TORQUES + 1)];

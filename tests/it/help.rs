@@ -32,14 +32,7 @@ fn options(args: &[&str]) -> Vec<(String, String)> {
 
 #[test]
 fn every_option_with_a_fixed_set_of_values_lists_them() {
-    let cycles = [
-        "udds505",
-        "hwfet",
-        "us06_city",
-        "us06_highway",
-        "udds",
-        "us06",
-    ];
+    let cycles = pevsize::StandardCycle::ALL.map(|c| c.name());
     let formats = ["table", "csv", "json"];
     let presets = pevsize::procedure::PRESETS;
     let cases: [(&[&str], &str, &[&str]); 14] = [

@@ -245,15 +245,7 @@ fn fields_of(file: &str, path: &str) -> Vec<String> {
         message.contains(&format!("unknown field `{probe}`")),
         "{key}: {message}"
     );
-    let (_, expected) = message
-        .split_once("expected")
-        .expect("the fields it expects");
-    expected
-        .split('`')
-        .skip(1)
-        .step_by(2)
-        .map(String::from)
-        .collect()
+    expected_names(&message)
 }
 
 /// Value columns the one map reader parses for engines and motors alike,

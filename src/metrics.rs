@@ -470,11 +470,43 @@ pub fn columns(caps: Capabilities, procedure: &Procedure) -> Vec<MetricRef> {
     out
 }
 
-/// The metric named `name` for a vehicle with `caps` under `procedure`.
+/// The metric named `name` for a vehicle with `caps` under `procedure`:
+/// the first of [`available`] by that name, found without naming the others
+/// (a sweep checks its requirements for every design).
 pub fn resolve(name: &str, caps: Capabilities, procedure: &Procedure) -> Option<MetricRef> {
-    available(caps, procedure)
+    if let Some(i) =
+        (0..METRICS.len()).find(|&i| METRICS[i].name == name && METRICS[i].needs.met_by(caps))
+    {
+        return Some(vehicle_metric(i));
+    }
+    for (c, cycle) in procedure.cycles.iter().enumerate() {
+        let on = cycle.cycle.name();
+        if let Some(m) = (0..CYCLE_METRICS.len()).find(|&m| {
+            let metric = &CYCLE_METRICS[m];
+            metric.needs.met_by(caps) && is_name_on(name, metric.stem, on, metric.unit)
+        }) {
+            return Some(cycle_metric(m, c, on));
+        }
+    }
+    labels::metrics(caps, procedure)
         .into_iter()
         .find(|m| m.name == name)
+}
+
+/// Whether `name` is [`name_on`]`(stem, on, unit)`.
+fn is_name_on(name: &str, stem: &str, on: &str, unit: &str) -> bool {
+    let Some(rest) = name
+        .strip_prefix(stem)
+        .and_then(|r| r.strip_prefix('_'))
+        .and_then(|r| r.strip_prefix(on))
+    else {
+        return false;
+    };
+    if unit.is_empty() {
+        rest.is_empty()
+    } else {
+        rest.strip_prefix('_') == Some(unit)
+    }
 }
 
 /// Share of a cycle's wheel energy a design may miss and still follow it,
@@ -497,13 +529,12 @@ pub fn check_requirements(
     procedure: &Procedure,
     report: &VehicleReport,
 ) -> Vec<(String, RequirementCheck)> {
-    let metrics = available(caps, procedure);
     requirements
         .iter()
         .map(|r| {
-            let metric = metrics.iter().find(|m| m.name == r.metric);
-            let mut check = r.check(metric.and_then(|m| m.value(report)));
-            if let Some(m) = metric {
+            let metric = resolve(&r.metric, caps, procedure);
+            let mut check = r.check(metric.as_ref().and_then(|m| m.value(report)));
+            if let Some(m) = &metric {
                 check.not_followed = report.cycles[m.cycles(report.cycles.len())]
                     .iter()
                     .filter(|(_, c)| !followed(c))
@@ -590,6 +621,23 @@ mod tests {
                 let all = names(available(caps, &procedure));
                 for (i, name) in all.iter().enumerate() {
                     assert!(!all[..i].contains(name), "{preset} {caps:?}: {name} twice");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn resolve_finds_what_available_lists() {
+        for preset in crate::procedure::PRESETS {
+            let procedure = Procedure::preset(preset).unwrap();
+            for caps in KINDS {
+                let all = available(caps, &procedure);
+                for metric in &all {
+                    assert_eq!(resolve(&metric.name, caps, &procedure).as_ref(), Some(metric));
+                    for near in [format!("{}_", metric.name), metric.name[1..].to_string()] {
+                        let listed = all.iter().find(|m| m.name == near);
+                        assert_eq!(resolve(&near, caps, &procedure).as_ref(), listed, "{near}");
+                    }
                 }
             }
         }

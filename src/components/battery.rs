@@ -120,6 +120,75 @@ pub trait Battery {
     }
 }
 
+/// A borrowed battery is the battery.
+impl<B: Battery> Battery for &B {
+    #[inline(always)]
+    fn electrical_state(&self, soc: f64) -> PackElectrical {
+        (**self).electrical_state(soc)
+    }
+
+    #[inline(always)]
+    fn window_limits_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        soc_min: f64,
+        soc_max: f64,
+        dt_s: f64,
+    ) -> (f64, f64) {
+        (**self).window_limits_with(state, soc, soc_min, soc_max, dt_s)
+    }
+
+    #[inline(always)]
+    fn step_with(
+        &self,
+        state: &PackElectrical,
+        soc: f64,
+        terminal_power_w: f64,
+        dt_s: f64,
+    ) -> BatteryStep {
+        (**self).step_with(state, soc, terminal_power_w, dt_s)
+    }
+
+    fn capacity_ah(&self) -> f64 {
+        (**self).capacity_ah()
+    }
+
+    fn nominal_energy_j(&self) -> f64 {
+        (**self).nominal_energy_j()
+    }
+
+    fn mass_kg(&self) -> f64 {
+        (**self).mass_kg()
+    }
+
+    fn max_discharge_power_w(&self, soc: f64) -> f64 {
+        (**self).max_discharge_power_w(soc)
+    }
+
+    fn max_charge_power_w(&self, soc: f64) -> f64 {
+        (**self).max_charge_power_w(soc)
+    }
+
+    fn open_circuit_voltage_v(&self, soc: f64) -> f64 {
+        (**self).open_circuit_voltage_v(soc)
+    }
+
+    #[inline(always)]
+    fn step(&self, soc: f64, terminal_power_w: f64, dt_s: f64) -> BatteryStep {
+        (**self).step(soc, terminal_power_w, dt_s)
+    }
+
+    fn window_power_limits_w(&self, soc: f64, soc_min: f64, soc_max: f64, dt_s: f64) -> (f64, f64) {
+        (**self).window_power_limits_w(soc, soc_min, soc_max, dt_s)
+    }
+
+    #[inline(always)]
+    fn pack_state(&self, soc: f64, window: SocWindow, dt_s: f64) -> PackState {
+        (**self).pack_state(soc, window, dt_s)
+    }
+}
+
 /// The outcome of a battery step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BatteryStep {

@@ -74,6 +74,80 @@ pub trait Engine {
         let _ = (speed_radps, brake_w, limit_w);
         false
     }
+
+    /// Calls `visitor` with the concrete engine: itself, or the model an
+    /// enum of models holds (so that a cycle pass dispatches on the model
+    /// once, not on every query).
+    fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(self)
+    }
+}
+
+/// Receives an engine as its concrete model ([`Engine::visit`]).
+pub trait EngineVisitor {
+    /// What the visit returns.
+    type Output;
+
+    /// Called with the concrete engine.
+    fn visit<E: Engine>(self, engine: &E) -> Self::Output;
+}
+
+/// A borrowed engine is the engine.
+impl<E: Engine> Engine for &E {
+    type AtSpeed<'a>
+        = E::AtSpeed<'a>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn at_speed(&self, speed_radps: f64) -> Self::AtSpeed<'_> {
+        (**self).at_speed(speed_radps)
+    }
+
+    #[inline(always)]
+    fn idle_speed_radps(&self) -> f64 {
+        (**self).idle_speed_radps()
+    }
+
+    #[inline(always)]
+    fn max_speed_radps(&self) -> f64 {
+        (**self).max_speed_radps()
+    }
+
+    fn mass_kg(&self) -> f64 {
+        (**self).mass_kg()
+    }
+
+    #[inline(always)]
+    fn peaks(&self) -> EnginePeaks {
+        (**self).peaks()
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self, speed_radps: f64) -> f64 {
+        (**self).max_torque_nm(speed_radps)
+    }
+
+    #[inline(always)]
+    fn fuel_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        (**self).fuel_power_w(speed_radps, torque_nm)
+    }
+
+    fn efficiency(&self, speed_radps: f64, torque_nm: f64) -> Option<f64> {
+        (**self).efficiency(speed_radps, torque_nm)
+    }
+
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        (**self).fuel_exceeds(speed_radps, brake_w, limit_w)
+    }
+
+    fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {
+        (**self).visit(visitor)
+    }
 }
 
 /// Relative margin a [`Engine::fuel_exceeds`] test leaves for rounding.
@@ -343,5 +417,9 @@ impl Engine for EngineModel {
     #[inline(always)]
     fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
         each_model!(EngineModel, self, e => e.fuel_exceeds(speed_radps, brake_w, limit_w))
+    }
+
+    fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {
+        each_model!(EngineModel, self, e => visitor.visit(e))
     }
 }

@@ -102,6 +102,84 @@ pub trait Motor {
         }
         best
     }
+
+    /// Calls `visitor` with the concrete machine: itself, or the model an
+    /// enum of models holds (so that a cycle pass dispatches on the model
+    /// once, not on every query).
+    fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(self)
+    }
+}
+
+/// Receives a machine as its concrete model ([`Motor::visit`]).
+pub trait MotorVisitor {
+    /// What the visit returns.
+    type Output;
+
+    /// Called with the concrete machine.
+    fn visit<M: Motor>(self, motor: &M) -> Self::Output;
+}
+
+/// A borrowed machine is the machine.
+impl<M: Motor> Motor for &M {
+    type AtSpeed<'a>
+        = M::AtSpeed<'a>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn at_speed(&self, speed_radps: f64) -> Self::AtSpeed<'_> {
+        (**self).at_speed(speed_radps)
+    }
+
+    #[inline(always)]
+    fn max_speed_radps(&self) -> f64 {
+        (**self).max_speed_radps()
+    }
+
+    #[inline(always)]
+    fn peak_torque_nm(&self) -> f64 {
+        (**self).peak_torque_nm()
+    }
+
+    #[inline(always)]
+    fn peak_power_w(&self) -> f64 {
+        (**self).peak_power_w()
+    }
+
+    fn mass_kg(&self) -> f64 {
+        (**self).mass_kg()
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self, speed_radps: f64) -> f64 {
+        (**self).max_torque_nm(speed_radps)
+    }
+
+    #[inline(always)]
+    fn electrical_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        (**self).electrical_power_w(speed_radps, torque_nm)
+    }
+
+    #[inline(always)]
+    fn base_speed_radps(&self) -> f64 {
+        (**self).base_speed_radps()
+    }
+
+    fn efficiency(&self, speed_radps: f64, torque_nm: f64) -> Option<f64> {
+        (**self).efficiency(speed_radps, torque_nm)
+    }
+
+    fn peak_efficiency(&self) -> EfficiencyPoint {
+        (**self).peak_efficiency()
+    }
+
+    fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output {
+        (**self).visit(visitor)
+    }
 }
 
 /// A machine at one shaft speed.
@@ -343,5 +421,9 @@ impl Motor for MotorModel {
 
     fn mass_kg(&self) -> f64 {
         each_model!(MotorModel, self, m => m.mass_kg())
+    }
+
+    fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output {
+        each_model!(MotorModel, self, m => visitor.visit(m))
     }
 }

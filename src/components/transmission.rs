@@ -84,6 +84,58 @@ pub trait Transmission {
     }
 }
 
+/// A borrowed driveline is the driveline.
+impl<T: Transmission> Transmission for &T {
+    #[inline(always)]
+    fn gear_count(&self) -> usize {
+        (**self).gear_count()
+    }
+
+    #[inline(always)]
+    fn ratio(&self, gear: usize) -> f64 {
+        (**self).ratio(gear)
+    }
+
+    #[inline(always)]
+    fn efficiency(&self) -> f64 {
+        (**self).efficiency()
+    }
+
+    fn mass_kg(&self) -> f64 {
+        (**self).mass_kg()
+    }
+
+    #[inline(always)]
+    fn input_speed_radps(&self, gear: usize, speed_mps: f64, wheel_radius_m: f64) -> f64 {
+        (**self).input_speed_radps(gear, speed_mps, wheel_radius_m)
+    }
+
+    #[inline(always)]
+    fn inverse_ratio(&self, gear: usize) -> f64 {
+        (**self).inverse_ratio(gear)
+    }
+
+    #[inline(always)]
+    fn input_torque_nm(&self, gear: usize, force_n: f64, wheel_radius_m: f64) -> f64 {
+        (**self).input_torque_nm(gear, force_n, wheel_radius_m)
+    }
+
+    #[inline(always)]
+    fn wheel_force_n(&self, gear: usize, torque_nm: f64, wheel_radius_m: f64) -> f64 {
+        (**self).wheel_force_n(gear, torque_nm, wheel_radius_m)
+    }
+
+    #[inline(always)]
+    fn lowest_gear_for_speed(
+        &self,
+        speed_mps: f64,
+        max_input_radps: f64,
+        wheel_radius_m: f64,
+    ) -> usize {
+        (**self).lowest_gear_for_speed(speed_mps, max_input_radps, wheel_radius_m)
+    }
+}
+
 /// A gearbox of fixed overall ratios (a single reduction is one gear).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gearbox {

@@ -17,7 +17,7 @@ use super::{
     run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepLosses,
     StepOutcome, StepRecord, StepServer, Storage, TraceColumns, Traction, WheelDemand,
 };
-use crate::components::engine::{Engine, EngineAtSpeed, EngineModel};
+use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
 use crate::components::transmission::{Gearbox, Shift, Transmission};
 use crate::components::{CycleForces, EngineMap};
 use crate::kinematics::{Step, StepKind};
@@ -543,7 +543,12 @@ impl<E: Engine, T: Transmission> Powertrain for Conventional<E, T> {
         pass: &Pass,
         observe: O,
     ) -> CycleTotals {
-        run_steps(&mut &*self, forces, pass, 0.0, observe)
+        self.engine.visit(ConcretePass {
+            pt: self,
+            forces,
+            pass,
+            observe,
+        })
     }
 
     fn masses(&self) -> PowertrainMasses {
@@ -589,6 +594,30 @@ impl<E: Engine, T: Transmission> Powertrain for Conventional<E, T> {
 #[inline]
 fn torque_surplus_nm(point: &impl EngineAtSpeed, clutch_nm: f64, accessory_w: f64) -> f64 {
     point.max_torque_nm() - clutch_nm - accessory_w / point.speed_radps()
+}
+
+/// A pass over `forces` run with the engine as its concrete model.
+struct ConcretePass<'a, E, T, O> {
+    pt: &'a Conventional<E, T>,
+    forces: &'a CycleForces,
+    pass: &'a Pass,
+    observe: O,
+}
+
+impl<E, T: Transmission, O: FnMut(&StepRecord<'_>)> EngineVisitor for ConcretePass<'_, E, T, O> {
+    type Output = CycleTotals;
+
+    fn visit<X: Engine>(self, engine: &X) -> CycleTotals {
+        let pt = self.pt;
+        let concrete = Conventional {
+            engine,
+            gearbox: &pt.gearbox,
+            accessory_w: pt.accessory_w,
+            launch_speed_radps: pt.launch_speed_radps,
+            control: pt.control,
+        };
+        run_steps(&mut &concrete, self.forces, self.pass, 0.0, self.observe)
+    }
 }
 
 /// Keeps `candidate` when it needs no more fuel than `best`: the gears are

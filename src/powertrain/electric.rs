@@ -19,7 +19,7 @@ use super::{
     StepRecord, StepServer, Stop, Storage, TraceColumns, Traction, WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
-use crate::components::motor::{Motor, MotorAtSpeed, MotorModel};
+use crate::components::motor::{Motor, MotorAtSpeed, MotorModel, MotorVisitor};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, MotorMap};
 use crate::kinematics::{Step, StepKind};
@@ -182,6 +182,38 @@ struct Server<'a, P> {
     window: SocWindow,
 }
 
+/// A pass over `forces` within `window`, run with the motor as its
+/// concrete model.
+struct ConcretePass<'a, M, B, T, O> {
+    pt: &'a Electric<M, B, T>,
+    window: SocWindow,
+    forces: &'a CycleForces,
+    pass: &'a Pass,
+    observe: O,
+}
+
+impl<M, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> MotorVisitor
+    for ConcretePass<'_, M, B, T, O>
+{
+    type Output = CycleTotals;
+
+    fn visit<X: Motor>(self, motor: &X) -> CycleTotals {
+        let pt = self.pt;
+        let concrete = Electric {
+            motor,
+            reduction: &pt.reduction,
+            battery: &pt.battery,
+            window: pt.window,
+            electrical: pt.electrical,
+        };
+        let mut server = Server {
+            pt: &concrete,
+            window: self.window,
+        };
+        run_steps(&mut server, self.forces, self.pass, 0.0, self.observe)
+    }
+}
+
 impl<M: Motor, B: Battery, T: Transmission> StepServer for Server<'_, Electric<M, B, T>> {
     #[inline]
     fn serve(
@@ -213,8 +245,13 @@ impl<M: Motor, B: Battery, T: Transmission> Powertrain for Electric<M, B, T> {
             },
             _ => self.window,
         };
-        let mut server = Server { pt: self, window };
-        run_steps(&mut server, forces, pass, 0.0, observe)
+        self.motor.visit(ConcretePass {
+            pt: self,
+            window,
+            forces,
+            pass,
+            observe,
+        })
     }
 
     fn masses(&self) -> PowertrainMasses {

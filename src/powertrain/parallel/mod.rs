@@ -31,8 +31,8 @@ use super::{
     TraceColumns, Traction, WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
-use crate::components::engine::{Engine, EngineAtSpeed, EngineModel};
-use crate::components::motor::{Motor, MotorAtSpeed, MotorModel};
+use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
+use crate::components::motor::{Motor, MotorAtSpeed, MotorModel, MotorVisitor};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, EngineMap, MotorMap};
 use crate::kinematics::{Step, StepKind};
@@ -304,8 +304,66 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
     }
 }
 
-impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E, M, B, T> {
-    fn run_pass<O: FnMut(&StepRecord<'_>)>(
+/// A pass over `forces`, run with the engine and the motor as their
+/// concrete models: [`EngineFirst`] takes the engine's, then [`MotorThen`]
+/// the motor's.
+struct ConcretePass<'a, E, M, B, T, O> {
+    pt: &'a Parallel<E, M, B, T>,
+    forces: &'a CycleForces,
+    pass: &'a Pass,
+    observe: O,
+}
+
+/// The engine's visit of a [`ConcretePass`].
+struct EngineFirst<'a, E, M, B, T, O>(ConcretePass<'a, E, M, B, T, O>);
+
+/// The motor's visit of a [`ConcretePass`], with the concrete engine.
+struct MotorThen<'a, X, E, M, B, T, O> {
+    engine: &'a X,
+    pass: ConcretePass<'a, E, M, B, T, O>,
+}
+
+impl<'a, E, M: Motor, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> EngineVisitor
+    for EngineFirst<'a, E, M, B, T, O>
+{
+    type Output = CycleTotals;
+
+    fn visit<X: Engine>(self, engine: &X) -> CycleTotals {
+        let pass = self.0;
+        pass.pt.motor.visit(MotorThen { engine, pass })
+    }
+}
+
+impl<X: Engine, E, M, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> MotorVisitor
+    for MotorThen<'_, X, E, M, B, T, O>
+{
+    type Output = CycleTotals;
+
+    fn visit<Y: Motor>(self, motor: &Y) -> CycleTotals {
+        let ConcretePass {
+            pt,
+            forces,
+            pass,
+            observe,
+        } = self.pass;
+        let concrete = Parallel {
+            engine: self.engine,
+            motor,
+            gearbox: &pt.gearbox,
+            battery: &pt.battery,
+            window: pt.window,
+            electrical: pt.electrical,
+            launch_speed_radps: pt.launch_speed_radps,
+            hybrid: pt.hybrid,
+            control: pt.control,
+        };
+        concrete.serve_pass(forces, pass, observe)
+    }
+}
+
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
+    /// Runs a pass with these (concrete) component models.
+    fn serve_pass<O: FnMut(&StepRecord<'_>)>(
         &self,
         forces: &CycleForces,
         pass: &Pass,
@@ -336,6 +394,22 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E
                 run_steps(&mut server, forces, pass, start_fuel_j, observe)
             }
         }
+    }
+}
+
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E, M, B, T> {
+    fn run_pass<O: FnMut(&StepRecord<'_>)>(
+        &self,
+        forces: &CycleForces,
+        pass: &Pass,
+        observe: O,
+    ) -> CycleTotals {
+        self.engine.visit(EngineFirst(ConcretePass {
+            pt: self,
+            forces,
+            pass,
+            observe,
+        }))
     }
 
     fn masses(&self) -> PowertrainMasses {

@@ -1,6 +1,6 @@
 //! Sweep throughput (designs/s) on a rayon pool of 1 and of 2 threads, for
-//! fixed sub-grids of the shipped sweeps: the HR-V (every 2nd displacement,
-//! every 4th final drive, 3 ratio scales: 8 × 6 × 3 = 144 designs) and the
+//! fixed sub-grids of the shipped sweeps: the HR-V (8 displacements × 11
+//! final drives = 88 designs) and the
 //! PHEV (2 engines × 2 motors × 3 packs = 12 designs; a PHEV design costs
 //! about 40 HR-V designs: CD passes and SOC-balanced CS runs).
 
@@ -13,8 +13,7 @@ use pevsize::sweep::{Shard, Sweep};
 /// The HR-V sub-grid: overrides of the shipped `[sweep] axes`.
 const HRV_SUB_GRID: &str = r#"axes = [
   { path = "engine.displacement_l", from = 1.0, to = 2.4, step = 0.2 },
-  { path = "transmission.final_drive", from = 3.5, to = 5.5, step = 0.4 },
-  { path = "transmission.ratio_scale", values = [0.8, 1.0, 1.2] },
+  { path = "transmission.final_drive", from = 3.5, to = 8.5, step = 0.5 },
 ]"#;
 
 /// The PHEV sub-grid.

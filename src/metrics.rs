@@ -633,7 +633,10 @@ mod tests {
             for caps in KINDS {
                 let all = available(caps, &procedure);
                 for metric in &all {
-                    assert_eq!(resolve(&metric.name, caps, &procedure).as_ref(), Some(metric));
+                    assert_eq!(
+                        resolve(&metric.name, caps, &procedure).as_ref(),
+                        Some(metric)
+                    );
                     for near in [format!("{}_", metric.name), metric.name[1..].to_string()] {
                         let listed = all.iter().find(|m| m.name == near);
                         assert_eq!(resolve(&near, caps, &procedure).as_ref(), listed, "{near}");

@@ -1,4 +1,4 @@
-//! Kinematics (MODEL.md §2): a cycle turned once into per-step evaluation
+//! Kinematics (docs/model.md §2): a cycle turned once into per-step evaluation
 //! speed v̄_k, acceleration a_k, grade angle θ_k and step length Δt_k.
 //!
 //! * `midpoint`: v̄_k = (v_{k−1}+v_k)/2, ḡ_k = (g_{k−1}+g_k)/2. Inertial work
@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::cycle::DriveCycle;
 use crate::error::Error;
 
-/// Discretisation scheme of a cycle (MODEL.md §2).
+/// Discretisation scheme of a cycle (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]

@@ -1,6 +1,6 @@
 //! The metric registry: every figure an evaluation reports, by name with
 //! its unit (the CSV columns of a sweep, the names objectives, constraints
-//! and requirements choose from), and the requirement checks (MODEL.md §15).
+//! and requirements choose from), and the requirement checks (docs/model.md §15).
 //!
 //! Vehicle-level metrics ([`METRICS`]) are the procedure's weighted figures
 //! and the performance results. Per-cycle metrics ([`CYCLE_METRICS`]) exist

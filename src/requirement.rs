@@ -1,4 +1,4 @@
-//! Design requirements (MODEL.md §15): bounds on named metrics, checked with
+//! Design requirements (docs/model.md §15): bounds on named metrics, checked with
 //! a margin. The EcoCAR vehicle targets are the default set
 //! ([`ecocar_requirements`]); any metric of the registry (`metrics`) can be
 //! bounded.
@@ -49,7 +49,7 @@ impl Requirement {
     }
 }
 
-/// The EcoCAR targets (MODEL.md §15), each a number in the metric's unit.
+/// The EcoCAR targets (docs/model.md §15), each a number in the metric's unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EcocarTargets {
     /// Weighted (UF-weighted for a PHEV) energy, below, Wh/km.
@@ -108,6 +108,7 @@ pub fn ecocar_requirements(targets: &EcocarTargets) -> Vec<Requirement> {
 
 /// One requirement's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct RequirementCheck {
     /// The value reached (`None` when it could not be reached at all).
     pub value: Option<f64>,

@@ -3,7 +3,7 @@
 //! For x₀ < x₁ < … < x_{n−1} and values y_i, a [`Table1D`]'s value at x is
 //! y_i + (y_{i+1} − y_i)·(x − x_i)/(x_{i+1} − x_i) on [x_i, x_{i+1}], y₀ below
 //! x₀ and y_{n−1} above x_{n−1} (held, not extrapolated). Used for the battery
-//! cell tables over state of charge (MODEL.md §11). A [`Table2D`] z(x, y) on
+//! cell tables over state of charge (docs/model.md §11). A [`Table2D`] z(x, y) on
 //! a rectangular grid interpolates bilinearly in the cell around (x, y),
 //! each coordinate clamped to its axis (measured engine and motor maps).
 //! Axes are validated once at construction; evaluation neither allocates

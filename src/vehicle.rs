@@ -1,5 +1,5 @@
 //! A whole vehicle: glider, powertrain, fuel, test procedure, requirements
-//! and simulation settings, with its mass breakdown (MODEL.md §8).
+//! and simulation settings, with its mass breakdown (docs/model.md §8).
 //!
 //! [`VehicleBuilder`] assembles one in code and derives the masses as the
 //! vehicle-file loader does (test mass = glider + powertrain components +
@@ -28,7 +28,7 @@ pub const ECOCAR_GLIDER_TOML: &str = include_str!("../vehicles/glider.toml");
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Simulation {
-    /// Discretisation scheme (MODEL.md §2).
+    /// Discretisation scheme (docs/model.md §2).
     pub scheme: Scheme,
     /// Simulation step, s: finer than a cycle's own step resamples it; by
     /// default every cycle runs at its own step.
@@ -72,7 +72,7 @@ impl Simulation {
     }
 }
 
-/// Settings of the performance tests (MODEL.md §9).
+/// Settings of the performance tests (docs/model.md §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PerformanceTest {
     /// Euler step, s.
@@ -99,7 +99,7 @@ impl Default for PerformanceTest {
     }
 }
 
-/// Mass breakdown (MODEL.md §8), kg; absent components are `None`.
+/// Mass breakdown (docs/model.md §8), kg; absent components are `None`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct MassBreakdown {
     /// Test mass: the sum of everything below.
@@ -225,7 +225,7 @@ impl<P: Powertrain> VehicleBuilder<P> {
         self
     }
 
-    /// The vehicle, with its mass breakdown (MODEL.md §8).
+    /// The vehicle, with its mass breakdown (docs/model.md §8).
     pub fn build(mut self) -> Vehicle<P> {
         self.vehicle.mass = mass_breakdown(
             &self.vehicle.glider,
@@ -289,7 +289,7 @@ impl<P: Powertrain> Vehicle<P> {
         }
     }
 
-    /// Test mass (MODEL.md §8), kg.
+    /// Test mass (docs/model.md §8), kg.
     pub fn test_mass_kg(&self) -> f64 {
         self.mass.test
     }

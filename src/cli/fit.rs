@@ -124,7 +124,7 @@ fn in_file<T>(result: pevsize::Result<T>, file: &Path) -> pevsize::Result<T> {
     result.map_err(|e| e.in_file(file.display().to_string()))
 }
 
-/// Density of the R18A, kg per m³ of displacement (MODEL.md §5).
+/// Density of the R18A, kg per m³ of displacement (docs/model.md §5).
 const DEFAULT_MASS_KG_PER_M3: f64 = 56_142.3;
 
 fn engine(args: &EngineArgs) -> anyhow::Result<String> {

@@ -34,7 +34,7 @@ struct Args {
 enum Command {
     /// Properties of the standard cycles and the EcoCAR 4-cycle sub-cycles.
     Cycles(cycles::CyclesArgs),
-    /// The glider's "at the wheels" energy table over the 4-cycle (MODEL.md §4).
+    /// The glider's "at the wheels" energy table over the 4-cycle (docs/model.md §4).
     Wheels(wheels::WheelsArgs),
     /// A vehicle's masses, performance, cycle energy and requirements.
     Simulate(simulate::SimulateArgs),

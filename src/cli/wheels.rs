@@ -1,4 +1,4 @@
-//! `pevsize wheels`: the glider's "at the wheels" table (MODEL.md §4).
+//! `pevsize wheels`: the glider's "at the wheels" table (docs/model.md §4).
 
 use std::path::PathBuf;
 

@@ -1,5 +1,5 @@
 //! Battery: cell tables over SOC, a series–parallel pack, and its steps
-//! (MODEL.md §11).
+//! (docs/model.md §11).
 //!
 //! Cell ([`Cell`], in the `cell` submodule; read from files as
 //! [`CellSpec`](crate::config::components::CellSpec)): capacity Q (Ah),
@@ -191,6 +191,7 @@ impl<B: Battery> Battery for &B {
 
 /// The outcome of a battery step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct BatteryStep {
     /// Current, A (> 0 discharge).
     pub current_a: f64,
@@ -575,7 +576,7 @@ impl Battery for CellPack {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum BatteryModel {
-    /// A series–parallel pack of identical cells (MODEL.md §11).
+    /// A series–parallel pack of identical cells (docs/model.md §11).
     Cells(CellPack),
 }
 

@@ -6,11 +6,11 @@
 //! [`Engine::at_speed`] gives the engine at one speed, so a solver that
 //! prices several torques at that speed evaluates the speed-dependent part
 //! once. Where fuel power is affine in torque at fixed speed (the Willans
-//! model, MODEL.md §5), [`EngineAtSpeed::fuel_line`] returns that line — a
+//! model, docs/model.md §5), [`EngineAtSpeed::fuel_line`] returns that line — a
 //! capability the hybrid's ECMS uses for its exact closed-form candidates;
 //! solvers fall back to searching torques where it is absent.
 //!
-//! Models: [`WillansEngine`] (MODEL.md §5) and [`MapEngine`] (a measured
+//! Models: [`WillansEngine`] (docs/model.md §5) and [`MapEngine`] (a measured
 //! fuel map, scaled by displacement as §5 scales the Willans family).
 //! Vehicle files load an [`EngineModel`], the closed set of models a file
 //! can name; code may implement [`Engine`] for its own model and use it in
@@ -185,7 +185,7 @@ pub struct FuelLine {
     pub fuel_w_per_nm: f64,
 }
 
-/// A Willans engine at one crank speed (MODEL.md §5).
+/// A Willans engine at one crank speed (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedPoint {
     /// Crank speed, rad/s.
@@ -226,6 +226,7 @@ impl EngineAtSpeed for SpeedPoint {
 
 /// Characteristic points of an engine's full-load curve.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct EnginePeaks {
     /// Peak power, W.
     pub power_w: f64,
@@ -304,7 +305,7 @@ pub fn argmax(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum EngineModel {
-    /// The Willans model (MODEL.md §5), the default.
+    /// The Willans model (docs/model.md §5), the default.
     Willans(WillansEngine),
     /// A measured fuel map (`model = "map"`).
     Map(MapEngine),

@@ -4,12 +4,12 @@
 //! T (N·m, > 0 motoring, < 0 generating): the electrical (DC) power
 //! P_el(ω, T) (W, < 0 charging), the torque envelope |T| ≤ T_max(ω) and the
 //! highest allowed speed ω_max (the model is never evaluated above it: a step
-//! that needs more is a trace miss, MODEL.md §12). [`Motor::at_speed`] gives
+//! that needs more is a trace miss, docs/model.md §12). [`Motor::at_speed`] gives
 //! the machine at one speed; where P_el is affine in T on each branch (the
 //! Willans model), [`MotorAtSpeed::lines`] returns the branches — a
 //! capability the hybrid's ECMS uses for its closed-form candidates.
 //!
-//! Models: [`WillansMotor`] (MODEL.md §12) and [`MapMotor`] (a measured
+//! Models: [`WillansMotor`] (docs/model.md §12) and [`MapMotor`] (a measured
 //! map, scaled by power as §12 scales the Willans machine). Vehicle files
 //! load a [`MotorModel`]; code may implement [`Motor`] for its own model.
 
@@ -214,7 +214,7 @@ pub struct MotorLines {
     pub loss_torque_nm: f64,
 }
 
-/// A Willans machine at one speed (MODEL.md §12).
+/// A Willans machine at one speed (docs/model.md §12).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotorSpeedLine {
     /// Shaft speed, rad/s.
@@ -278,6 +278,7 @@ pub const PEAK_EFFICIENCY_TORQUES: usize = 100;
 
 /// An operating point and its efficiency.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct EfficiencyPoint {
     /// Efficiency, fraction.
     pub efficiency: f64,
@@ -291,7 +292,7 @@ pub struct EfficiencyPoint {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum MotorModel {
-    /// The Willans model (MODEL.md §12), the default.
+    /// The Willans model (docs/model.md §12), the default.
     Willans(WillansMotor),
     /// A measured map (`model = "map"`).
     Map(MapMotor),

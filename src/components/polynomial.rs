@@ -1,6 +1,6 @@
 //! Polynomials p(x) = Σ a_j·x^j of any order, evaluated by Horner's rule.
 //!
-//! The Willans models of the engine (MODEL.md §5) and the electric machine
+//! The Willans models of the engine (docs/model.md §5) and the electric machine
 //! (§12) give their internal efficiency e(c_m) and loss pressure p_loss(c_m)
 //! as polynomials in the mean piston (or rotor surface) speed c_m, written in
 //! files as coefficient lists with the constant term first.

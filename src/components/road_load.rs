@@ -1,4 +1,4 @@
-//! Road load of a glider (MODEL.md §3).
+//! Road load of a glider (docs/model.md §3).
 //!
 //! F = m·(1+δ)·a + m·g·(C_rr·cos θ + sin θ) + B·v̄ + C·v̄², P = F·v̄, with
 //! rolling resistance only while v̄ > 0; C = ½·ρ·C_dA and B = 0 for a glider

@@ -1,4 +1,4 @@
-//! Transmissions (MODEL.md §6): a stepped gearbox (ratios × final drive,
+//! Transmissions (docs/model.md §6): a stepped gearbox (ratios × final drive,
 //! `ratio_scale` multiplying every gear) or a single reduction, with one
 //! driveline efficiency η_dr.
 //!
@@ -236,7 +236,7 @@ impl Transmission for Gearbox {
     }
 }
 
-/// Gear choice over a cycle (`[simulation] shift`, MODEL.md §6).
+/// Gear choice over a cycle (`[simulation] shift`, docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shift {

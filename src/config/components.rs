@@ -2,7 +2,7 @@
 //! `[motor]` in their own modules, re-exported here; `[transmission]`,
 //! `[battery]` with its cell), and how each builds its runtime model: unit
 //! conversions from the file's units (L, mm, rpm, bar, mΩ), the engine
-//! family's displacement scaling (MODEL.md §5), the machine's power scaling
+//! family's displacement scaling (docs/model.md §5), the machine's power scaling
 //! (§12), the pack layout (§11). Cell files are read here.
 
 use std::path::Path;
@@ -124,9 +124,9 @@ fn default_soc_max() -> f64 {
 }
 
 impl BatterySpec {
-    /// Default bottom of the usable SOC window (MODEL.md §11).
+    /// Default bottom of the usable SOC window (docs/model.md §11).
     pub const DEFAULT_SOC_MIN: f64 = 0.10;
-    /// Default top of the usable SOC window (MODEL.md §11).
+    /// Default top of the usable SOC window (docs/model.md §11).
     pub const DEFAULT_SOC_MAX: f64 = 0.95;
 
     /// Validates the table and builds the pack; a cell file is read relative
@@ -197,7 +197,7 @@ impl CellSpec {
         super::from_table(super::parse_table(text)?)
     }
 
-    /// The shipped A123 AMP20-class cell (MODEL.md §11, study data).
+    /// The shipped A123 AMP20-class cell (docs/model.md §11, study data).
     pub fn a123_amp20() -> Result<Self> {
         Self::from_toml(A123_AMP20_TOML)
     }

@@ -7,7 +7,7 @@
 //! (`lhv_mj_per_kg`, default: the `[fuel]` table's). A key of the other
 //! model is an error. Both models belong to the reference geometry of
 //! `[engine.reference]` and scale with `displacement_l` by the rules of
-//! MODEL.md §5: stroke by the cube root of the displacement ratio, redline at
+//! docs/model.md §5: stroke by the cube root of the displacement ratio, redline at
 //! the reference's maximum mean piston speed, mass per litre — each unless
 //! given. Idle speed, launch speed and the accessory load are the vehicle's.
 
@@ -81,7 +81,7 @@ pub struct EngineSpec {
     pub lhv_mj_per_kg: Option<f64>,
 }
 
-/// The scaled engine's geometry in file units (MODEL.md §5).
+/// The scaled engine's geometry in file units (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Geometry {
     displacement_l: f64,
@@ -91,7 +91,7 @@ struct Geometry {
 }
 
 impl EngineSpec {
-    /// Builds the (possibly scaled) engine of this table (MODEL.md §5); a
+    /// Builds the (possibly scaled) engine of this table (docs/model.md §5); a
     /// map engine's files are read relative to `base_dir` and its fuel flow
     /// taken at `fuel_lhv_mj_per_kg` unless the table gives its own.
     pub fn build(&self, fuel_lhv_mj_per_kg: f64, base_dir: Option<&Path>) -> Result<EngineModel> {

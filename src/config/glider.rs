@@ -3,7 +3,7 @@
 //! The glider's resistance comes in one of two forms, never both:
 //!
 //! * physical: `cda_m2`, `crr` and `air_density_kg_per_m3` (default 1.2):
-//!   F = m·g·C_rr + ½·ρ·C_dA·v² (MODEL.md §3);
+//!   F = m·g·C_rr + ½·ρ·C_dA·v² (docs/model.md §3);
 //! * coast-down: `road_load = { a_n, b_n_per_mps, c_n_per_mps2 }` or in the
 //!   EPA's units `{ a_lbf, b_lbf_per_mph, c_lbf_per_mph2 }`, with the
 //!   coast-down's test mass `test_mass_kg` (default: the glider's mass):

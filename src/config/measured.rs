@@ -516,7 +516,7 @@ fn read_map_csv(path: &Path, allowed: &[GridQuantity]) -> Result<MapPoints> {
 impl MapPoints {
     /// The rows as a rectangular grid: every speed with every torque, each
     /// once (rows in any order).
-    pub fn into_grid(self) -> Result<GridSpec> {
+    pub(crate) fn into_grid(self) -> Result<GridSpec> {
         let axis = |values: &[f64]| {
             let mut axis = values.to_vec();
             axis.sort_by(f64::total_cmp);

@@ -207,7 +207,7 @@ fn base_path(path: &Path, table: &mut toml::Table) -> Result<Option<PathBuf>> {
 
 /// Dotted keys whose string values are file paths relative to the file that
 /// gives them.
-pub const PATH_KEYS: [&[&str]; 5] = [
+pub(crate) const PATH_KEYS: [&[&str]; 5] = [
     &["battery", "cell"],
     &["engine", "fuel_map"],
     &["engine", "full_load"],

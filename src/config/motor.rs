@@ -7,7 +7,7 @@
 //! speed × torque, motoring and generating) and its torque envelope
 //! (`max_torque`, a curve from 0 rpm to the maximum speed). A key of the
 //! other model is an error. Both scale by `power_scale` (torque and power
-//! together, MODEL.md §12); the mass is `mass_kg`, or the scaled peak power
+//! together, docs/model.md §12); the mass is `mass_kg`, or the scaled peak power
 //! over `specific_power_w_per_kg` (default 1400 W/kg).
 
 use std::path::Path;
@@ -67,7 +67,7 @@ fn default_power_scale() -> f64 {
 }
 
 impl MotorSpec {
-    /// Default specific power incl. inverter, W/kg (MODEL.md §12).
+    /// Default specific power incl. inverter, W/kg (docs/model.md §12).
     pub const DEFAULT_SPECIFIC_POWER_W_PER_KG: f64 = 1400.0;
 
     /// Validates the table and builds the (scaled) machine; a map's files
@@ -168,7 +168,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::components::motor::Motor;
 
-    /// The Bosch IMG of MODEL.md §12 (study data), for tests.
+    /// The Bosch IMG of docs/model.md §12 (study data), for tests.
     pub(crate) fn bosch_img_spec() -> MotorSpec {
         MotorSpec {
             model: ModelKind::Willans,

@@ -249,7 +249,7 @@ impl ProcedureSpec {
     }
 }
 
-/// `[requirements]`: the EcoCAR targets (each optional, MODEL.md §15), the
+/// `[requirements]`: the EcoCAR targets (each optional, docs/model.md §15), the
 /// sustained-grade test, and bounds on any other metric.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -29,6 +29,7 @@ pub struct CoastdownRun {
 
 /// Fitted road-load coefficients and residuals.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct CoastdownFit {
     /// A, N.
     pub a_n: f64,
@@ -50,6 +51,7 @@ pub struct CoastdownFit {
 
 /// Speed residuals of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct RunResiduals {
     /// Samples in the run.
     pub samples: usize,

@@ -1,6 +1,6 @@
 //! Model coefficients from measured data, by least squares (nalgebra).
 //!
-//! * [`willans`]: the Willans coefficients of an engine (MODEL.md §5) or an
+//! * [`willans`]: the Willans coefficients of an engine (docs/model.md §5) or an
 //!   electric machine (§12) from a map — one linear least-squares solve in
 //!   all coefficients, since p_me = Σ eᵢ·c_mⁱ·p_ma − Σ lⱼ·c_mʲ is linear in
 //!   them;
@@ -81,6 +81,7 @@ pub fn least_squares(a: DMatrix<f64>, b: &DVector<f64>, what: &str) -> Result<DV
 
 /// How well a fit reproduces the measured power.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct FitQuality {
     /// Points compared.
     pub points: usize,
@@ -96,6 +97,7 @@ pub struct FitQuality {
 
 /// Fit quality on one speed line of a map.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct LineQuality {
     /// Speed, rpm.
     pub speed_rpm: f64,

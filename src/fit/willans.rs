@@ -1,4 +1,4 @@
-//! Willans coefficients from a map (MODEL.md §5, §12).
+//! Willans coefficients from a map (docs/model.md §5, §12).
 //!
 //! Engine, with c_m = S·ω/π, p_me = 4π·T/V_d and p_ma = 4π·P_f/(V_d·ω):
 //! p_me = Σ eᵢ·c_mⁱ·p_ma − Σ lⱼ·c_mʲ, linear in every eᵢ and lⱼ, so one
@@ -32,9 +32,9 @@ pub struct Degrees {
 }
 
 impl Degrees {
-    /// The reference engine's (MODEL.md §5): quadratic e and p_loss.
+    /// The reference engine's (docs/model.md §5): quadratic e and p_loss.
     pub const ENGINE: Degrees = Degrees { e: 2, p_loss: 2 };
-    /// The reference machine's (MODEL.md §12): quartic e and p_loss.
+    /// The reference machine's (docs/model.md §12): quartic e and p_loss.
     pub const MOTOR: Degrees = Degrees { e: 4, p_loss: 4 };
 
     /// Largest degree a fit accepts.
@@ -75,6 +75,7 @@ pub struct RotorGeometry {
 
 /// Fitted Willans engine coefficients.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct EngineFit {
     /// e(c_m), constant term first (c_m in m/s).
     pub e: Vec<f64>,
@@ -88,6 +89,7 @@ pub struct EngineFit {
 
 /// Fitted Willans machine coefficients.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct MotorFit {
     /// e(c_m), constant term first (c_m in m/s).
     pub e: Vec<f64>,

@@ -1,4 +1,4 @@
-//! Conventional powertrain over a cycle (MODEL.md §6, §7): engine, clutch,
+//! Conventional powertrain over a cycle (docs/model.md §6, §7): engine, clutch,
 //! stepped gearbox, mechanical accessory load.
 //!
 //! * Propulsion: engine torque T_in + P_acc/ω_e in the gear the shift

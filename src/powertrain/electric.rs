@@ -1,4 +1,4 @@
-//! Battery-electric powertrain (MODEL.md §13): motor → single reduction →
+//! Battery-electric powertrain (docs/model.md §13): motor → single reduction →
 //! wheels, electrical accessory load on the battery at every step.
 //!
 //! * Propulsion: motor torque F·r_w/(G·η) within the machine's envelope and

@@ -249,6 +249,7 @@ pub struct Pass {
 
 /// Steps at which the powertrain could not follow the trace.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct TraceMisses {
     /// Number of steps.
     pub steps: usize,
@@ -277,6 +278,7 @@ impl TraceMisses {
 
 /// Sums of one pass (SI), for every powertrain.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct CycleTotals {
     /// Distance driven, m.
     pub distance_m: f64,
@@ -362,7 +364,7 @@ pub struct Storage {
 }
 
 /// How the charge-sustaining result is balanced: the knob that retains more
-/// charge as it grows (MODEL.md §14).
+/// charge as it grows (docs/model.md §14).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CsKnob {
     /// ECMS: the base equivalence factor itself, from the SOC target.

@@ -24,6 +24,7 @@ use crate::vehicle::{MassBreakdown, Vehicle};
 
 /// Results of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct CycleReport {
     /// Distance, km.
     pub distance_km: f64,
@@ -64,6 +65,7 @@ pub struct CycleReport {
 
 /// Fuel results of one cycle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct FuelCycleReport {
     /// Fuel mass, kg.
     pub fuel_kg: f64,
@@ -86,6 +88,7 @@ pub struct FuelCycleReport {
 
 /// Electricity results of one cycle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct ElectricCycleReport {
     /// Net chemical energy drawn from the cells, Wh/km.
     pub electricity_dc_wh_per_km: f64,
@@ -103,6 +106,7 @@ pub struct ElectricCycleReport {
 
 /// The 4-cycle weighted figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct WeightedReport {
     /// Total energy (fuel + AC electricity), Wh/km.
     pub energy_wh_per_km: f64,
@@ -123,6 +127,7 @@ pub struct WeightedReport {
 
 /// Weighted hybrid figures (4-cycle weights on the UF-weighted per-km values).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct WeightedHybrid {
     /// UF-weighted fuel, Wh/km.
     pub uf_fuel_wh_per_km: f64,
@@ -144,6 +149,7 @@ pub struct WeightedHybrid {
 
 /// Weighted fuel figures.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct WeightedFuel {
     /// Fuel energy, Wh/km.
     pub fuel_wh_per_km: f64,
@@ -157,6 +163,7 @@ pub struct WeightedFuel {
 
 /// Weighted electricity figures.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct WeightedElectric {
     /// DC (chemical) electricity, Wh/km.
     pub electricity_dc_wh_per_km: f64,
@@ -166,6 +173,7 @@ pub struct WeightedElectric {
 
 /// Everything `pevsize simulate` reports about a vehicle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct VehicleReport {
     /// Vehicle name.
     pub vehicle: String,
@@ -436,7 +444,7 @@ impl CycleReport {
     }
 }
 
-/// The 4-cycle weighting of per-cycle reports (MODEL.md §10).
+/// The 4-cycle weighting of per-cycle reports (docs/model.md §10).
 fn weighted_report(cycles: &[PreparedCycle], reports: &[(String, CycleReport)]) -> WeightedReport {
     let pairs = || {
         cycles

@@ -1,4 +1,4 @@
-//! The plug-in hybrid test procedure (MODEL.md §10, §14): per cycle, the
+//! The plug-in hybrid test procedure (docs/model.md §10, §14): per cycle, the
 //! charge-depleting (CD) run from the top of the SOC window until the
 //! charge-sustaining (CS) SOC is reached, the SOC-balanced CS run, and the
 //! SAE J2841 utility-factor weighting cycle by cycle (SAE J1711):
@@ -20,13 +20,14 @@ use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
 /// Runs the SOC balancing may take.
 const MAX_CS_RUNS: usize = 10;
 /// Net chemical energy below this share of the cycle's fuel energy is
-/// SOC-balanced (MODEL.md §14: |ΔSOC|·E_pack within 1 % of the fuel energy).
+/// SOC-balanced (docs/model.md §14: |ΔSOC|·E_pack within 1 % of the fuel energy).
 const BALANCE_TOLERANCE: f64 = 0.01;
 /// Net chemical energy below this share of the fuel energy needs no correction.
 const EXACT_BALANCE: f64 = 1e-4;
 
 /// One CD pass (the last may end where the CS SOC is reached).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct CdPass {
     /// Distance, m.
     pub distance_m: f64,
@@ -38,6 +39,7 @@ pub struct CdPass {
 
 /// The charge-depleting run of one cycle.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct CdRun {
     /// The passes, in order.
     pub passes: Vec<CdPass>,
@@ -68,6 +70,7 @@ pub enum Balance {
 
 /// The SOC-balanced charge-sustaining result of one cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct CsRun {
     /// Balanced fuel energy, J.
     pub fuel_j: f64,
@@ -174,7 +177,7 @@ pub fn cs_run(
 /// energy is taken as it is. Otherwise the knob steps out from `x0` by `dx`
 /// until two runs bracket zero net chemical energy, regula falsi narrows the
 /// bracket until both ends are within [`BALANCE_TOLERANCE`], and the fuel is
-/// interpolated to zero between them (MODEL.md §14); when no pair brackets
+/// interpolated to zero between them (docs/model.md §14); when no pair brackets
 /// zero, the closest run's leftover chemical energy is charged to fuel at
 /// `fuel_per_chemical` (flagged [`Balance::Unbalanced`]). Taking a run that is
 /// merely within the tolerance would credit up to 1 % of the fuel energy in
@@ -240,6 +243,7 @@ fn balance(run_at: &dyn Fn(f64) -> CycleTotals, x0: f64, dx: f64, fuel_per_chemi
 
 /// The hybrid figures of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct HybridCycleReport {
     /// Charge-depleting range, km.
     pub cd_range_km: f64,
@@ -293,7 +297,7 @@ pub struct UfInputs {
 }
 
 impl HybridCycleReport {
-    /// Weights the CD passes and the balanced CS result (MODEL.md §10).
+    /// Weights the CD passes and the balanced CS result (docs/model.md §10).
     pub fn new(cd: &CdRun, cs: &CsRun, k: &UfInputs) -> Self {
         let cs_fuel_wh_per_km = wh_per_km(cs.fuel_j, cs.distance_m);
         let (mut fuel, mut dc, mut travelled_m) = (0.0, 0.0, 0.0);
@@ -340,7 +344,7 @@ impl HybridCycleReport {
     }
 }
 
-/// SAE J2841 fleet utility factor of a charge-depleting distance (MODEL.md §10).
+/// SAE J2841 fleet utility factor of a charge-depleting distance (docs/model.md §10).
 pub fn utility_factor(distance_km: f64) -> f64 {
     const C: [f64; 6] = [10.52, -7.282, -26.37, 79.08, -77.36, 26.07];
     const NORM_MI: f64 = 399.9;

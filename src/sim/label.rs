@@ -26,6 +26,7 @@ use crate::units::{mpg_from_l_per_100km, KWH_PER_GGE, L_PER_US_GALLON, M_PER_MIL
 
 /// A procedure's label figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct LabelReport {
     /// The procedure's name.
     pub procedure: String,
@@ -39,6 +40,7 @@ pub struct LabelReport {
 /// The figures of one label column (`None`: not stated for this vehicle,
 /// procedure or column).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[non_exhaustive]
 pub struct LabelFigures {
     /// Distance of the cycle or phase, km (none for a weighted column).
     #[serde(skip_serializing_if = "Option::is_none")]

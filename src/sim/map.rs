@@ -14,6 +14,7 @@ use crate::units::{round_rpm, RADPS_PER_RPM};
 
 /// One map point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct MapPoint {
     /// Shaft speed, rpm.
     pub speed_rpm: f64,

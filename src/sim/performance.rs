@@ -1,4 +1,4 @@
-//! Wide-open-throttle performance (MODEL.md §9): acceleration by explicit
+//! Wide-open-throttle performance (docs/model.md §9): acceleration by explicit
 //! Euler, top speed, gradeability and the sustained-grade check, on the same
 //! component models as the cycle simulation.
 
@@ -11,6 +11,7 @@ pub use crate::vehicle::PerformanceTest;
 
 /// Performance results; times are `None` when the speed is never reached.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[non_exhaustive]
 pub struct Performance {
     /// 0–60 mph, s.
     pub accel_0_60_mph_s: Option<f64>,
@@ -101,6 +102,7 @@ pub fn acceleration_times<const N: usize>(
 
 /// One Euler step of a full-load run.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct WotStep {
     /// Time at the start of the step, s.
     pub t_start_s: f64,
@@ -112,7 +114,7 @@ pub struct WotStep {
     pub v_end_mps: f64,
 }
 
-/// The full-load run from rest on the flat (explicit Euler, MODEL.md §9)
+/// The full-load run from rest on the flat (explicit Euler, docs/model.md §9)
 /// until `until_mps`, the test's time limit or the end of acceleration,
 /// handing every step to `observe`.
 pub fn acceleration_run(

@@ -16,6 +16,7 @@ use crate::units::{mpg_from_l_per_100km, wh_per_km};
 
 /// The results of one phase, per distance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct PhaseReport {
     /// Distance, km.
     pub distance_km: f64,

@@ -1,4 +1,4 @@
-//! The battery-electric range test (MODEL.md §13): from the top of the
+//! The battery-electric range test (docs/model.md §13): from the top of the
 //! usable window, repeat the cycle until the SOC reaches the bottom of the
 //! window (interpolated within the last step) or the battery can no longer
 //! deliver the demanded power (counted by its delivered share; motor-limit

@@ -15,6 +15,7 @@ use crate::vehicle::Vehicle;
 
 /// One step of a trace.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[non_exhaustive]
 pub struct TraceRow {
     /// End of the step, s.
     pub time_s: f64,

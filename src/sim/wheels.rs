@@ -1,4 +1,4 @@
-//! The "at the wheels" analysis of a glider (MODEL.md §4): propulsion and
+//! The "at the wheels" analysis of a glider (docs/model.md §4): propulsion and
 //! braking energy, average positive power, peak power and tractive force per
 //! cycle, the 4-cycle `weighted` and `max` columns, and the two requirement
 //! powers of the EcoCAR report (smooth 0→V acceleration, grade at GVWR).
@@ -15,6 +15,7 @@ use crate::vehicle::Vehicle;
 
 /// One column of the §4 table (one cycle, or the weighted/max aggregate).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[non_exhaustive]
 pub struct WheelEnergy {
     /// Propulsion energy at the wheels per distance, Wh/km.
     pub propulsion_wh_per_km: f64,
@@ -84,6 +85,7 @@ impl WheelEnergy {
 
 /// Raw sums of a cycle at the wheels (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct WheelSums {
     /// Σ P·Δt over propulsion steps, J.
     pub propulsion_j: f64,
@@ -148,6 +150,7 @@ pub fn grade_holding_power_w(road_load: &impl RoadLoad, grade: f64, speed_mps: f
 
 /// The EcoCAR report's requirement powers at the wheels, kW.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct RequirementPowers {
     /// Smooth 0→60 mph in 11 s, average wheel power, kW.
     pub accel_0_60_mph_11s: f64,
@@ -188,6 +191,7 @@ impl RequirementPowers {
 
 /// The whole §4 analysis of a glider over the 4-cycle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct WheelsReport {
     /// Scheme used.
     pub scheme: Scheme,

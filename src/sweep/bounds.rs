@@ -45,6 +45,7 @@ impl Limit {
 /// One axis of a grid and the front designs at its bounds
 /// (`summary.json` → `front_at_bounds`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct AxisBounds {
     /// Dotted path of the axis.
     pub axis: String,

@@ -1,4 +1,4 @@
-//! Design grids (MODEL.md §17): the axes of a `[sweep]` table, the
+//! Design grids (docs/model.md §17): the axes of a `[sweep]` table, the
 //! enumeration order that gives each design its `design_id`, and shards.
 //!
 //! An axis names a numeric field of the vehicle file by its dotted path and

@@ -1,4 +1,4 @@
-//! Design sweeps (MODEL.md §17): a `[sweep]` table in a vehicle file turns
+//! Design sweeps (docs/model.md §17): a `[sweep]` table in a vehicle file turns
 //! it into a design problem ([`problem::DesignProblem`]: the base vehicle's
 //! typed spec with the swept fields set, its procedure's cycles prepared
 //! once, objectives and constraints) and a grid that solves it: every design

@@ -113,7 +113,7 @@ impl Candidate for DesignRow {
 }
 
 /// A number as CSV text: shortest round-trip form, empty when missing.
-pub fn number_text(value: Option<f64>) -> String {
+pub(crate) fn number_text(value: Option<f64>) -> String {
     value.map_or_else(String::new, |v| v.to_string())
 }
 
@@ -250,6 +250,7 @@ pub enum FrontKind {
 
 /// Designs that failed for one reason.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct FailureCount {
     /// How many.
     pub designs: u64,
@@ -272,6 +273,7 @@ impl FailureCount {
 
 /// The run summary (`summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct Summary {
     /// Vehicle name.
     pub vehicle: String,

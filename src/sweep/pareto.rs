@@ -1,4 +1,4 @@
-//! Exact Pareto fronts (MODEL.md §17), every objective minimised.
+//! Exact Pareto fronts (docs/model.md §17), every objective minimised.
 //!
 //! Design a dominates design b when a is no worse on every objective and
 //! better on one — or, for equal objective vectors, when a has the smaller

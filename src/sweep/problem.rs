@@ -91,6 +91,7 @@ impl DesignSpace for FileDesignSpace {
 
 /// Why a design has no place on the front.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Failure {
     /// The reason, shared by designs failing alike (the key of the counts).
     pub reason: String,
@@ -102,6 +103,7 @@ pub struct Failure {
 
 /// The outcome of one design.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Evaluation {
     /// The problem's metrics, in order (`None`: not reached or not evaluated).
     pub metrics: Vec<Option<f64>>,

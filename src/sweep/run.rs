@@ -18,7 +18,7 @@ use super::{Shard, Sweep};
 use crate::error::{Error, Result};
 
 /// Designs per chunk between two streaming points.
-pub const CHUNK_DESIGNS: u64 = 4096;
+pub(crate) const CHUNK_DESIGNS: u64 = 4096;
 
 /// Watches a running sweep: progress and cancellation. Called from worker
 /// threads; the library never prints.
@@ -132,7 +132,7 @@ impl Sweep {
 
 /// Evaluates design `design_id` at parameter values `values`: its row,
 /// and why it failed (reason, message) if it did.
-pub fn evaluate_point<S: super::DesignSpace>(
+pub(crate) fn evaluate_point<S: super::DesignSpace>(
     problem: &DesignProblem<S>,
     design_id: u64,
     values: Vec<f64>,

@@ -1,4 +1,4 @@
-//! The conventional HR-V (MODEL.md §5–§9, §18): golden values, closed-form
+//! The conventional HR-V (docs/model.md §5–§9, §18): golden values, closed-form
 //! and energy-balance checks, scaling and bad inputs.
 
 use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain};
@@ -54,7 +54,7 @@ const WOT: [(&str, &str); 5] = [
     ("gradeability_60mph_pct", "19.1504"),
 ];
 
-/// Compares with MODEL.md §18 to its printed digits.
+/// Compares with docs/model.md §18 to its printed digits.
 fn check_golden(report: &serde_json::Value, golden: &Golden, misses: &[u64; 4]) {
     assert_printed(
         "test mass",

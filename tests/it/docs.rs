@@ -136,7 +136,6 @@ fn a_citation_is_read_with_every_section_it_names() {
 }
 
 #[test]
-#[ignore = "enabled once citations point at docs/model.md"]
 fn no_file_cites_a_document_outside_the_repository() {
     let mut offenders = Vec::new();
     for (path, text) in text_files() {

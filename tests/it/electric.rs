@@ -1,4 +1,4 @@
-//! The battery-electric vehicle (MODEL.md §11–§13, §18): golden values, SOC
+//! The battery-electric vehicle (docs/model.md §11–§13, §18): golden values, SOC
 //! window, limits and bad inputs.
 
 use std::fs;
@@ -14,7 +14,7 @@ use crate::common::{
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
-/// Compares with MODEL.md §18 to its printed digits.
+/// Compares with docs/model.md §18 to its printed digits.
 fn check_bev_6to1(report: &serde_json::Value) {
     let golden: [(&str, [&str; 5]); 3] = [
         (

@@ -1,4 +1,4 @@
-//! The parallel plug-in hybrid (MODEL.md §10, §14, §19).
+//! The parallel plug-in hybrid (docs/model.md §10, §14, §19).
 
 use pevsize::components::battery::Battery;
 use pevsize::components::CycleForces;
@@ -11,7 +11,7 @@ use crate::common::{assert_rel, forces, pass, pevsize_json, variant, vehicle};
 
 const CYCLES: [&str; 4] = ["udds505", "hwfet", "us06_city", "us06_highway"];
 
-/// SOC-balanced minimum CS fuel, Wh/km (MODEL.md §19).
+/// SOC-balanced minimum CS fuel, Wh/km (docs/model.md §19).
 const OPTIMUM_PHEV: [f64; 4] = [428.537, 446.442, 568.838, 558.473];
 const OPTIMUM_HEV: [f64; 4] = [425.003, 444.517, 573.260, 559.116];
 

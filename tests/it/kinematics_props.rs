@@ -1,4 +1,4 @@
-//! Property tests of the two schemes on random rest-to-rest cycles (MODEL.md §2).
+//! Property tests of the two schemes on random rest-to-rest cycles (docs/model.md §2).
 
 use std::sync::Arc;
 

@@ -1,4 +1,4 @@
-//! Integration tests: golden values from MODEL.md, invariants, and the CLI
+//! Integration tests: golden values from docs/model.md, invariants, and the CLI
 //! run on the shipped files.
 
 mod alloc;

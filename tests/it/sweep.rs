@@ -1,4 +1,4 @@
-//! `pevsize sweep` and `pevsize merge` on small grids (MODEL.md §17):
+//! `pevsize sweep` and `pevsize merge` on small grids (docs/model.md §17):
 //! determinism across threads and shards, failures by reason, the
 //! least-violation front, and one-line errors for bad sweeps.
 

@@ -1,4 +1,4 @@
-//! MODEL.md §4 golden tables, both schemes, to their printed digits.
+//! docs/model.md §4 golden tables, both schemes, to their printed digits.
 
 use crate::common::{assert_printed, pevsize_json};
 

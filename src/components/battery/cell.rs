@@ -1,4 +1,4 @@
-//! Battery cells (MODEL.md §11): capacity Q (Ah), nominal voltage, mass,
+//! Battery cells (docs/model.md §11): capacity Q (Ah), nominal voltage, mass,
 //! terminal-voltage limits [V_min, V_max], current limit I_max, and tables
 //! over SOC of the open-circuit voltage OCV and the charge and discharge
 //! resistances R_chg, R_dis (linear between points, held at the ends; Ω).

@@ -1,4 +1,4 @@
-//! Engine from a measured fuel map, scaled by displacement (MODEL.md §5).
+//! Engine from a measured fuel map, scaled by displacement (docs/model.md §5).
 //!
 //! The map belongs to a reference engine of displacement V_ref and stroke
 //! S_ref: fuel power P_f,ref(ω, T) on a rectangular speed × torque grid

@@ -1,4 +1,4 @@
-//! Spark-ignition engine: Willans model (MODEL.md §5; Guzzella & Onder,
+//! Spark-ignition engine: Willans model (docs/model.md §5; Guzzella & Onder,
 //! *Introduction to Modeling and Control of Internal Combustion Engine
 //! Systems*, §2.3; Guzzella & Sciarretta, *Vehicle Propulsion Systems*, §3.2).
 //!
@@ -23,7 +23,7 @@ use crate::components::polynomial::Polynomial;
 use crate::error::{require_positive, Error, Result};
 use crate::units::{PA_PER_BAR, RADPS_PER_RPM};
 
-/// Willans-model engine (MODEL.md §5).
+/// Willans-model engine (docs/model.md §5).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WillansEngine {
     displacement_m3: f64,

@@ -1,4 +1,4 @@
-//! Electric machine from a measured map, scaled by power (MODEL.md §12).
+//! Electric machine from a measured map, scaled by power (docs/model.md §12).
 //!
 //! The map belongs to a reference machine: electrical (DC) power
 //! P_el,ref(ω, T) on a rectangular speed × torque grid spanning motoring

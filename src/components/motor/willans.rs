@@ -1,4 +1,4 @@
-//! Electric machine: Willans model (MODEL.md §12).
+//! Electric machine: Willans model (docs/model.md §12).
 //!
 //! At shaft torque T (N·m) and speed ω (rad/s), with rotor volume V_r (m³) and
 //! rotor radius r_m (m): p_me = T/(2·V_r) (Pa), c_m = ω·r_m (m/s), and e(c_m),
@@ -45,7 +45,7 @@ pub struct WillansMotorParams {
     pub mass_kg: f64,
 }
 
-/// A Willans-model electric machine (MODEL.md §12).
+/// A Willans-model electric machine (docs/model.md §12).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WillansMotor {
     peak_torque_nm: f64,
@@ -191,7 +191,7 @@ pub(crate) mod tests {
     use crate::components::motor::MotorAtSpeed;
     use crate::units::RADPS_PER_RPM;
 
-    /// The Bosch IMG of MODEL.md §12 (study data).
+    /// The Bosch IMG of docs/model.md §12 (study data).
     pub(crate) fn bosch_img() -> WillansMotor {
         WillansMotor::new(WillansMotorParams {
             peak_torque_nm: 337.0,

@@ -7,7 +7,7 @@
 //! terminal power, so H is convex in the engine torque and its minimum lies at
 //! a bound, at the motor's zero-torque kink, or where dH/dT_e = 0 on a branch
 //! — a closed form from the battery's Rint model. Those few candidates
-//! replace a fine grid (MODEL.md §14), which stays as the oracle. Without
+//! replace a fine grid (docs/model.md §14), which stays as the oracle. Without
 //! lines (measured maps), a grid of [`SEARCH_GRID`] torques and a
 //! golden-section refinement around the best of them search the split.
 
@@ -16,7 +16,7 @@ use crate::components::battery::PackState;
 use crate::powertrain::WheelDemand;
 
 /// Torques of the coarse grid of the search used without affine lines.
-pub const SEARCH_GRID: usize = 16;
+pub(crate) const SEARCH_GRID: usize = 16;
 /// Golden-section steps refining that search (0.618^40 ≈ 4e-9 of a cell).
 const GOLDEN_STEPS: usize = 40;
 

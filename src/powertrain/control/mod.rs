@@ -9,7 +9,7 @@
 //! * [`Ecms`]: equivalent-consumption minimisation H = P_f + s·P_chem over
 //!   configuration and torque split, s adapted to the SOC error (Paganelli
 //!   et al., 2002; Guzzella & Sciarretta, *Vehicle Propulsion Systems*,
-//!   §7.3), with the exact few-candidates minimiser of MODEL.md §14 where the
+//!   §7.3), with the exact few-candidates minimiser of docs/model.md §14 where the
 //!   offer has affine lines, a search otherwise, and a fine grid as the test
 //!   oracle;
 //! * [`Thermostat`]: engine on/off by an SOC band, the baseline.

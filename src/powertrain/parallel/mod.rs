@@ -1,4 +1,4 @@
-//! Parallel P2 plug-in hybrid (MODEL.md §14): engine – clutch – motor –
+//! Parallel P2 plug-in hybrid (docs/model.md §14): engine – clutch – motor –
 //! stepped gearbox – final drive, electrical accessory load on the battery.
 //!
 //! Modes per step: electric (clutch open, engine off, no fuel), hybrid (clutch
@@ -242,7 +242,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
 
     /// The configured charge-sustaining controller with base equivalence
     /// factor `factor` (ECMS's s₀; the thermostat's gear-choice factor).
-    pub fn cs_controller(&self, factor: f64, minimiser: Minimiser) -> CsController {
+    pub(crate) fn cs_controller(&self, factor: f64, minimiser: Minimiser) -> CsController {
         CsController::new(&self.control, self.hybrid.cs_soc_target, factor, minimiser)
     }
 

@@ -1,9 +1,9 @@
 //! The grid solver: a shard of the grid evaluated in parallel (rayon on the
 //! current thread pool), each design through [`DesignProblem::evaluate`];
 //! per-thread tallies (counts, failures by reason, a running Pareto front)
-//! are folded and merged, so memory is bounded by the front, not the grid. Designs go in chunks of
-//! [`CHUNK_DESIGNS`] so that every design's row can be streamed in
-//! design_id order (`all.csv`) and a cancellation is seen promptly.
+//! are folded and merged, so memory is bounded by the front, not the grid.
+//! Designs go in chunks of 4096 so that every design's row can be streamed
+//! in design_id order (`all.csv`) and a cancellation is seen promptly.
 
 use std::collections::BTreeMap;
 use std::time::Instant;

@@ -21,6 +21,7 @@ mod mutated_inputs;
 mod outputs;
 mod plots;
 mod procedures;
+mod readme;
 mod reference;
 mod report;
 mod seams;

@@ -16,6 +16,7 @@ use std::str::FromStr;
 use crate::error::{escaped, short, Error, Result};
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
 
+pub(crate) use standard::unknown_cycle_hint;
 pub use standard::{CyclePhase, StandardCycle, FOUR_CYCLE, NEDC_PHASES, WLTC3B_PHASES};
 
 /// Highest plausible cycle speed, m/s (540 km/h): anything faster is a unit slip.

@@ -69,7 +69,7 @@ pub enum Error {
     #[error("interrupted before the end")]
     Interrupted,
     /// A cycle name that is neither a standard cycle nor a readable file.
-    #[error("unknown cycle `{0}` (standard cycles: udds, hwfet, us06, udds505, us06_city, us06_highway; or a path to a .csv file)")]
+    #[error("unknown cycle `{0}` ({hint})", hint = crate::cycle::unknown_cycle_hint(.0))]
     UnknownCycle(String),
 }
 

@@ -509,19 +509,11 @@ fn is_name_on(name: &str, stem: &str, on: &str, unit: &str) -> bool {
     }
 }
 
-/// Share of a cycle's wheel energy a design may miss and still follow it,
-/// % (a sweep's default `max_trace_miss_pct`).
-pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
-
-/// Whether the design followed a cycle: no machine above its speed limit and
-/// at most [`DEFAULT_MAX_TRACE_MISS_PCT`] of the wheel energy missed.
-pub fn followed(cycle: &CycleReport) -> bool {
-    cycle.drivable && cycle.trace_miss_energy_pct <= DEFAULT_MAX_TRACE_MISS_PCT
-}
+pub use crate::sim::evaluate::DEFAULT_MAX_TRACE_MISS_PCT;
 
 /// Checks `requirements` against `report`. A requirement whose metric is not
 /// reported fails; so does one whose metric comes from a cycle the design
-/// did not follow ([`followed`]) — a consumption over a cycle the car cannot
+/// did not follow ([`CycleReport::followed`]) — a consumption over a cycle the car cannot
 /// drive passes nothing — naming those cycles.
 pub fn check_requirements(
     requirements: &[Requirement],
@@ -537,7 +529,7 @@ pub fn check_requirements(
             if let Some(m) = &metric {
                 check.not_followed = report.cycles[m.cycles(report.cycles.len())]
                     .iter()
-                    .filter(|(_, c)| !followed(c))
+                    .filter(|(_, c)| !c.followed())
                     .map(|(name, _)| name.clone())
                     .collect();
                 check.pass &= check.not_followed.is_empty();

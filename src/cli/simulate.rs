@@ -233,14 +233,19 @@ fn cycle_table(report: &VehicleReport) -> anyhow::Result<String> {
         columns.push(("weighted", &json["weighted"]));
     }
     let mut rows = number_rows(&columns);
-    let mut drivable = vec!["drivable".to_string()];
-    drivable.extend(columns.iter().map(|(_, c)| match c["drivable"].as_bool() {
+    rows.push(drivable_row(&columns));
+    Ok(columns_table("cycle", &columns, &rows))
+}
+
+/// The row saying which of the JSON `columns` were driven as the cycle asks.
+fn drivable_row(columns: &[(&str, &serde_json::Value)]) -> Vec<String> {
+    let mut row = vec!["drivable".to_string()];
+    row.extend(columns.iter().map(|(_, c)| match c["drivable"].as_bool() {
         Some(true) => "yes".into(),
         Some(false) => "NO".into(),
         None => String::new(),
     }));
-    rows.push(drivable);
-    Ok(columns_table("cycle", &columns, &rows))
+    row
 }
 
 /// The label figures, one column per label column.
@@ -253,7 +258,9 @@ fn label_table(label: &LabelReport) -> anyhow::Result<String> {
         .filter(|(_, figures)| !figures.is_null())
         .collect();
     let title = format!("{} label", label.procedure);
-    Ok(columns_table(&title, &columns, &number_rows(&columns)))
+    let mut rows = number_rows(&columns);
+    rows.push(drivable_row(&columns));
+    Ok(columns_table(&title, &columns, &rows))
 }
 
 /// One row per numeric field found in any of the JSON `columns`.

@@ -228,6 +228,21 @@ impl fmt::Display for StandardCycle {
     }
 }
 
+/// What an unknown cycle name could have been: the standard cycles, a CSV
+/// file, or — for a test procedure's name — `--procedure`.
+pub(crate) fn unknown_cycle_hint(name: &str) -> String {
+    let names: Vec<&str> = StandardCycle::ALL.iter().map(|c| c.name()).collect();
+    let procedure = if crate::procedure::PRESETS.contains(&name) {
+        format!("`{name}` is a test procedure: use `--procedure {name}`; ")
+    } else {
+        String::new()
+    };
+    format!(
+        "{procedure}standard cycles: {}; or a path to a .csv file",
+        names.join(", ")
+    )
+}
+
 impl FromStr for StandardCycle {
     type Err = Error;
 
@@ -243,6 +258,17 @@ impl FromStr for StandardCycle {
 mod tests {
     use super::*;
     use crate::cycle::load_cycle;
+
+    #[test]
+    fn an_unknown_cycle_lists_every_standard_cycle_and_points_a_procedure_at_its_option() {
+        let message = "wltp".parse::<StandardCycle>().unwrap_err().to_string();
+        for cycle in StandardCycle::ALL {
+            assert!(message.contains(cycle.name()), "{message}");
+        }
+        assert!(message.contains("use `--procedure wltp`"), "{message}");
+        let message = "udds2".parse::<StandardCycle>().unwrap_err().to_string();
+        assert!(!message.contains("--procedure"), "{message}");
+    }
     use crate::units::MPS_PER_KPH;
 
     #[test]

@@ -22,6 +22,10 @@ use crate::sim::range;
 use crate::units::{mpg_from_l_per_100km, wh_per_km};
 use crate::vehicle::{MassBreakdown, Vehicle};
 
+/// Share of a cycle's wheel energy a design may miss and still follow it,
+/// % (a sweep's default `max_trace_miss_pct`).
+pub const DEFAULT_MAX_TRACE_MISS_PCT: f64 = 5.0;
+
 /// Results of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[non_exhaustive]
@@ -427,6 +431,13 @@ impl CycleReport {
             drivable: true,
             phases: Vec::new(),
         }
+    }
+
+    /// Whether the design followed the cycle: no machine above its speed
+    /// limit and at most [`DEFAULT_MAX_TRACE_MISS_PCT`] of the wheel energy
+    /// missed.
+    pub fn followed(&self) -> bool {
+        self.drivable && self.trace_miss_energy_pct <= DEFAULT_MAX_TRACE_MISS_PCT
     }
 
     /// The misses of the passes run, whose propulsion steps demanded

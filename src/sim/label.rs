@@ -78,6 +78,12 @@ pub struct LabelFigures {
     /// EU: a hybrid's charge-sustaining tailpipe CO2, g/km.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cs_co2_g_per_km: Option<f64>,
+    /// Whether the vehicle followed the cycle the column's figures come
+    /// from ([`CycleReport::followed`]; a phase: its whole cycle; the
+    /// weighted column: every cycle). Figures of a cycle not followed are
+    /// not the label's: the vehicle drove less than the cycle asks.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drivable: Option<bool>,
 }
 
 /// Serialises the columns that state any figure, as an ordered map.
@@ -146,18 +152,28 @@ pub fn report(
         .columns
         .iter()
         .map(|column| {
-            let consumption = match column.source {
-                LabelSource::Cycle(i) => {
-                    cycles.get(i).map(|(_, c)| of_cycle(c, charger_efficiency))
-                }
-                LabelSource::Phase { cycle, phase } => cycles
-                    .get(cycle)
-                    .and_then(|(_, c)| c.phases.get(phase))
-                    .map(|(_, p)| of_phase(p)),
-                LabelSource::Weighted => weighted.map(of_weighted),
+            let (consumption, drivable) = match column.source {
+                LabelSource::Cycle(i) => (
+                    cycles.get(i).map(|(_, c)| of_cycle(c, charger_efficiency)),
+                    cycles.get(i).is_some_and(|(_, c)| c.followed()),
+                ),
+                LabelSource::Phase { cycle, phase } => (
+                    cycles
+                        .get(cycle)
+                        .and_then(|(_, c)| c.phases.get(phase))
+                        .map(|(_, p)| of_phase(p)),
+                    cycles.get(cycle).is_some_and(|(_, c)| c.followed()),
+                ),
+                LabelSource::Weighted => (
+                    weighted.map(of_weighted),
+                    cycles.iter().all(|(_, c)| c.followed()),
+                ),
             };
-            let figures =
+            let mut figures =
                 consumption.map_or_else(LabelFigures::default, |c| figures(label.style, &c, fuel));
+            if figures != LabelFigures::default() {
+                figures.drivable = Some(drivable);
+            }
             (column.label.clone(), figures)
         })
         .collect();

@@ -202,6 +202,36 @@ fn wltp_phases_of_the_bevs_add_up_to_the_whole_cycle() {
 }
 
 #[test]
+fn a_label_says_whether_its_cycle_was_followed() {
+    // The study BEV tops out at 102 km/h: it cannot follow the WLTC's
+    // extra-high phase (131 km/h), so no column of its WLTC label is the
+    // label's; the 6:1 variant follows the whole cycle.
+    for (file, followed) in [("bev.toml", false), ("bev_6to1.toml", true)] {
+        let report = simulate(file, &["--procedure", "wltp"]);
+        let columns = report["label"]["columns"].as_object().unwrap();
+        assert_eq!(columns.len(), WLTC_PHASES.len() + 1, "{file}");
+        for (name, figures) in columns {
+            assert_eq!(figures["drivable"], Value::Bool(followed), "{file} {name}");
+        }
+    }
+    let out = pevsize(
+        &std::env::temp_dir(),
+        &[
+            "simulate",
+            vehicle("bev.toml").to_str().unwrap(),
+            "--procedure",
+            "wltp",
+        ],
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let label = text.split("wltp label").nth(1).expect("a label table");
+    let row = label
+        .lines()
+        .find(|l| l.trim_start().starts_with("drivable"));
+    assert_eq!(row.map(|r| r.matches("NO").count()), Some(5), "{label}");
+}
+
+#[test]
 fn nedc_splits_into_ece_and_eudc() {
     let report = simulate("hrv.toml", &["--procedure", "nedc"]);
     assert_phases_add_up(

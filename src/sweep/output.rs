@@ -277,6 +277,10 @@ impl FailureCount {
 pub struct Summary {
     /// Vehicle name.
     pub vehicle: String,
+    /// The test procedure every design was evaluated under (a preset's
+    /// name, or `custom` for the file's own list).
+    #[serde(default)]
+    pub procedure: String,
     /// Hash of the grid and base vehicle ([`Sweep::grid_hash`]).
     pub grid_hash: String,
     /// The shard evaluated (0/1 for a whole grid or a merge).

@@ -107,6 +107,7 @@ impl Sweep {
     fn summary_template(&self, shard: Shard) -> Summary {
         Summary {
             vehicle: self.name.clone(),
+            procedure: self.problem.procedure().name.clone(),
             grid_hash: self.grid_hash.clone(),
             shard,
             merged_shards: 0,

@@ -464,6 +464,7 @@ mod tests {
     fn part(index: u64, count: u64, source: &str) -> ShardFront {
         let summary = crate::sweep::Summary {
             vehicle: "v".into(),
+            procedure: "ecocar".into(),
             grid_hash: "h".into(),
             shard: shard(index, count),
             merged_shards: 0,

@@ -332,10 +332,11 @@ fn a_sweep_under_epa_combined_writes_the_procedures_columns() {
         read(dir.join("keyed-out/front.csv")),
         "option and file key agree"
     );
-    assert_eq!(
-        summary(&dir.join("sweep-out/plain.epa_combined"))["grid_hash"],
-        summary(&dir.join("keyed-out"))["grid_hash"]
-    );
+    let option_summary = summary(&dir.join("sweep-out/plain.epa_combined"));
+    let keyed_summary = summary(&dir.join("keyed-out"));
+    assert_eq!(option_summary["grid_hash"], keyed_summary["grid_hash"]);
+    assert_eq!(option_summary["procedure"], "epa_combined");
+    assert_eq!(keyed_summary["procedure"], "epa_combined");
 }
 
 #[test]

@@ -146,7 +146,11 @@ pub fn require_plausible(field: &str, value: f64, max: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("{value} is beyond the plausible maximum of {max}"),
+            format!(
+                "{} is beyond the plausible maximum of {}",
+                short(value),
+                short(max)
+            ),
         ))
     }
 }

@@ -9,7 +9,7 @@ use std::fmt;
 
 use serde::Deserialize;
 
-use crate::error::{require_non_negative, require_plausible, Error, Result};
+use crate::error::{require_at_least, require_non_negative, require_plausible, Error, Result};
 
 /// The most gears a gearbox may have (per-gear results use fixed arrays).
 pub const MAX_GEARS: usize = 12;
@@ -20,6 +20,13 @@ pub const MAX_RATIO_SCALE: f64 = 10.0;
 /// Smallest plausible overall ratio (gear × final drive × scale): below it a
 /// machine would turn slower than a hundredth of the wheels.
 pub const MIN_OVERALL_RATIO: f64 = 0.01;
+/// Smallest plausible gear ratio (an overdrive is about 0.5).
+pub const MIN_GEAR_RATIO: f64 = 0.1;
+/// Smallest plausible final drive.
+pub const MIN_FINAL_DRIVE: f64 = 0.5;
+/// Smallest plausible factor on every gear ratio. The three minima make an
+/// overall ratio of at least [`MIN_OVERALL_RATIO`].
+pub const MIN_RATIO_SCALE: f64 = 0.2;
 
 /// A driveline between a machine and the wheels.
 pub trait Transmission {
@@ -162,7 +169,9 @@ impl Gearbox {
             ));
         }
         for (i, g) in gears.iter().enumerate() {
-            require_plausible(&format!("transmission.gears[{i}]"), *g, MAX_RATIO)?;
+            let field = format!("transmission.gears[{i}]");
+            require_plausible(&field, *g, MAX_RATIO)?;
+            require_at_least(&field, *g, MIN_GEAR_RATIO)?;
         }
         if let Some(i) = (1..gears.len()).find(|&i| gears[i] >= gears[i - 1]) {
             return Err(Error::invalid(
@@ -175,7 +184,9 @@ impl Gearbox {
             ));
         }
         require_plausible("transmission.final_drive", final_drive, MAX_RATIO)?;
+        require_at_least("transmission.final_drive", final_drive, MIN_FINAL_DRIVE)?;
         require_plausible("transmission.ratio_scale", ratio_scale, MAX_RATIO_SCALE)?;
+        require_at_least("transmission.ratio_scale", ratio_scale, MIN_RATIO_SCALE)?;
         let overall_ratios = gears
             .iter()
             .map(|g| g * ratio_scale * final_drive)
@@ -186,16 +197,14 @@ impl Gearbox {
     /// A single reduction of `ratio`.
     pub fn single(ratio: f64, efficiency: f64, mass_kg: f64) -> Result<Self> {
         require_plausible("transmission.ratio", ratio, MAX_RATIO * MAX_RATIO_SCALE)?;
+        require_at_least("transmission.ratio", ratio, MIN_OVERALL_RATIO)?;
         Self::from_ratios(vec![ratio], efficiency, mass_kg)
     }
 
+    /// The gearbox of `overall_ratios`, each at least [`MIN_OVERALL_RATIO`]
+    /// (the constructors check the ratios the user wrote).
     fn from_ratios(overall_ratios: Vec<f64>, efficiency: f64, mass_kg: f64) -> Result<Self> {
-        if let Some(low) = overall_ratios.iter().find(|&&g| g < MIN_OVERALL_RATIO) {
-            return Err(Error::invalid(
-                "transmission",
-                format!("an overall ratio of {low} is below the plausible minimum of {MIN_OVERALL_RATIO}"),
-            ));
-        }
+        debug_assert!(overall_ratios.iter().all(|&g| g >= MIN_OVERALL_RATIO));
         if !(efficiency > 0.0 && efficiency <= 1.0) {
             return Err(Error::invalid(
                 "transmission.efficiency",

@@ -415,6 +415,16 @@ fn tables_present(spec: &VehicleSpec) -> [(&'static str, bool); 7] {
     ]
 }
 
+/// The indefinite article of an English `word` that is a key or a kind
+/// name (`an engine`, `a motor`).
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
 /// Tables a kind needs, and tables it may have.
 fn tables_of(kind: Option<PowertrainKind>) -> (&'static [&'static str], &'static [&'static str]) {
     match kind {
@@ -466,19 +476,20 @@ impl VehicleSpec {
     fn check_tables(&self, kind: Option<PowertrainKind>) -> Result<()> {
         let (needed, optional) = tables_of(kind);
         let what = kind.map_or("a glider (no [powertrain])".to_string(), |k| {
-            format!("a {} powertrain", k.name())
+            format!("{} {} powertrain", article(k.name()), k.name())
         });
         for (table, present) in tables_present(self) {
+            let a = article(table);
             if needed.contains(&table) && !present {
                 return Err(Error::invalid(
                     table,
-                    format!("{what} needs a [{table}] table"),
+                    format!("{what} needs {a} [{table}] table"),
                 ));
             }
             if present && !needed.contains(&table) && !optional.contains(&table) {
                 return Err(Error::invalid(
                     table,
-                    format!("{what} does not use a [{table}] table: remove it"),
+                    format!("{what} does not use {a} [{table}] table: remove it"),
                 ));
             }
         }

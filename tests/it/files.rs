@@ -250,6 +250,16 @@ fn a_table_the_powertrain_does_not_use_is_an_error_naming_it() {
         err.contains("missing.toml: motor: a parallel powertrain needs a [motor] table"),
         "{err}"
     );
+    let electric = format!(
+        "extends = {:?}\n[powertrain]\nkind = \"electric\"\n",
+        crate::common::vehicle("phev.toml").display().to_string()
+    );
+    write(dir.path(), "electric.toml", &electric);
+    let err = pevsize_error(dir.path(), &["simulate", "electric.toml"]);
+    assert!(
+        err.contains("engine: an electric powertrain does not use an [engine] table"),
+        "{err}"
+    );
     let checks = format!(
         "extends = {:?}\n[requirements]\nchecks = [{{ metric = \"mpg\", min = 30 }}]\n",
         crate::common::vehicle("bev.toml").display().to_string()
@@ -294,7 +304,17 @@ fn implausible_physics_inputs_name_the_key_written() {
         (
             "hrv.toml",
             "[transmission]\nfinal_drive = 1e-300\n",
-            "transmission",
+            "transmission.final_drive: must be at least 0.5, got 1e-300",
+        ),
+        (
+            "hrv.toml",
+            "[transmission]\ngears = [3.5, 2.0, 1.0, 1e-16]\n",
+            "transmission.gears[3]: must be at least 0.1, got 1e-16",
+        ),
+        (
+            "hrv.toml",
+            "[engine.reference]\ndisplacement_l = 1e300\n",
+            "engine.reference.displacement_l: 1e300 is beyond the plausible maximum of ",
         ),
         (
             "hrv.toml",
@@ -305,11 +325,6 @@ fn implausible_physics_inputs_name_the_key_written() {
             "hrv.toml",
             "[engine]\ndisplacement_l = 1e9\n",
             "engine.displacement_l: ",
-        ),
-        (
-            "hrv.toml",
-            "[engine.reference]\ndisplacement_l = 1e300\n",
-            "engine.reference.displacement_l: ",
         ),
         (
             "hrv.toml",

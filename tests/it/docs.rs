@@ -19,8 +19,8 @@ const FOREIGN: [&str; 3] = [
 const REFERENCE: &str = "docs/model.md";
 
 /// Folders scanned recursively, besides the files at the top level.
-const FOLDERS: [&str; 8] = [
-    "src", "tests", "benches", "docs", "vehicles", "cycles", ".ci", "examples",
+const FOLDERS: [&str; 10] = [
+    "src", "tests", "benches", "docs", "vehicles", "cycles", ".ci", "ci", "examples", "fuzz",
 ];
 
 /// Folders never scanned: build and sweep output.
@@ -117,9 +117,17 @@ fn headings(text: &str) -> Vec<u32> {
 }
 
 #[test]
-fn the_scan_sees_the_code_the_docs_and_the_vehicle_files() {
+fn the_scan_sees_the_code_the_docs_the_scripts_and_the_vehicle_files() {
     let files: Vec<String> = text_files().iter().map(|(p, _)| shown(p)).collect();
-    for expected in ["README.md", "src/lib.rs", REFERENCE, "vehicles/hrv.toml"] {
+    let expected_files = [
+        "README.md",
+        "src/lib.rs",
+        REFERENCE,
+        "vehicles/hrv.toml",
+        "ci/slurm-single-node.sh",
+        "fuzz/README.md",
+    ];
+    for expected in expected_files {
         assert!(
             files.iter().any(|f| Path::new(f) == Path::new(expected)),
             "{expected} not scanned"

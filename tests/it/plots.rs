@@ -122,6 +122,32 @@ fn the_front_plot_has_one_titled_marker_per_front_design() {
         circles > markers.len() + 2,
         "the other designs of all.csv are drawn: {circles}"
     );
+    let legend = texts(&doc);
+    let counted = |label: &str| {
+        legend
+            .iter()
+            .find_map(|t| t.strip_prefix(label)?.strip_prefix(" (")?.strip_suffix(')'))
+            .map(|n| n.parse::<usize>().unwrap())
+    };
+    let others =
+        counted("other feasible designs").unwrap_or(0) + counted("infeasible designs").unwrap_or(0);
+    assert!(others > 0, "{legend:?}");
+    assert!(others <= circles - markers.len(), "{legend:?}");
+}
+
+#[test]
+fn without_all_csv_the_legend_names_only_what_is_drawn() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = small_sweep(tmp.path());
+    std::fs::remove_file(out.join("all.csv")).unwrap();
+    run_ok(tmp.path(), &["plot", "front", "out"]);
+    let svg = read(out.join("front.svg"));
+    let legend = texts(&parse(&svg));
+    assert!(legend.iter().any(|t| t == "Pareto front"), "{legend:?}");
+    assert!(
+        !legend.iter().any(|t| t.contains("feasible designs")),
+        "no other designs are drawn: {legend:?}"
+    );
 }
 
 #[test]

@@ -138,6 +138,7 @@ pub fn front_svg(dir: &Path, x: Option<&str>, y: Option<&str>) -> anyhow::Result
         front: &front,
         others: &others,
         feasible: summary.front == FrontKind::Feasible,
+        projected: summary.objectives.len() > 2,
     };
     let svg = render((super::WIDTH_PX, HEIGHT_PX), |root| chart.draw(root))?;
     Ok((svg, front.len()))
@@ -186,6 +187,9 @@ struct FrontChart<'a> {
     front: &'a [(f64, f64, &'a DesignRow)],
     others: &'a [Other],
     feasible: bool,
+    /// The front has more than two objectives: its plot is a projection,
+    /// drawn as points without a line.
+    projected: bool,
 }
 
 impl FrontChart<'_> {
@@ -221,23 +225,47 @@ impl FrontChart<'_> {
         let inside = |x: f64, y: f64| xr.contains(&x) && yr.contains(&y);
         let grey = RGBColor(170, 170, 170);
         let red = RGBColor(214, 96, 77);
-        let feasible = self.others.iter().filter(|o| o.2 && inside(o.0, o.1));
-        chart
-            .draw_series(feasible.map(|o| Circle::new((o.0, o.1), 2, grey.mix(0.6).filled())))?
-            .label("other feasible designs")
-            .legend(move |(x, y)| Circle::new((x, y), 3, grey.filled()));
-        let infeasible = self.others.iter().filter(|o| !o.2 && inside(o.0, o.1));
-        chart
-            .draw_series(infeasible.map(|o| Circle::new((o.0, o.1), 2, red.mix(0.5))))?
-            .label("infeasible designs")
-            .legend(move |(x, y)| Circle::new((x, y), 3, red));
-        let line = self.front.iter().map(|p| (p.0, p.1));
-        chart
-            .draw_series(LineSeries::new(line, BLUE.stroke_width(2)))?
-            .label("Pareto front")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x - 10, y), (x + 10, y)], BLUE.stroke_width(2))
-            });
+        let shown: Vec<&Other> = self.others.iter().filter(|o| inside(o.0, o.1)).collect();
+        let feasible: Vec<&Other> = shown.iter().copied().filter(|o| o.2).collect();
+        if !feasible.is_empty() {
+            chart
+                .draw_series(
+                    feasible
+                        .iter()
+                        .map(|o| Circle::new((o.0, o.1), 2, grey.mix(0.6).filled())),
+                )?
+                .label(format!("other feasible designs ({})", feasible.len()))
+                .legend(move |(x, y)| Circle::new((x, y), 3, grey.filled()));
+        }
+        let infeasible = shown.len() - feasible.len();
+        if infeasible > 0 {
+            let points = shown.iter().filter(|o| !o.2);
+            chart
+                .draw_series(points.map(|o| Circle::new((o.0, o.1), 2, red.mix(0.5))))?
+                .label(format!("infeasible designs ({infeasible})"))
+                .legend(move |(x, y)| Circle::new((x, y), 3, red));
+        }
+        let outside = self.others.len() - shown.len();
+        if outside > 0 {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label(format!("{outside} designs outside the view, not drawn"))
+                .legend(|(x, y)| EmptyElement::at((x, y)));
+        }
+        if self.projected {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label("front of more than two objectives, projected")
+                .legend(|(x, y)| Circle::new((x, y), 4, BLUE.filled()));
+        } else {
+            let line = self.front.iter().map(|p| (p.0, p.1));
+            chart
+                .draw_series(LineSeries::new(line, BLUE.stroke_width(2)))?
+                .label("Pareto front")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x - 10, y), (x + 10, y)], BLUE.stroke_width(2))
+                });
+        }
         super::draw_legend(&mut chart)?;
         Ok(self
             .front

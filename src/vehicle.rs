@@ -43,6 +43,22 @@ pub struct Simulation {
     pub min_rpm_in_gear_rpm: f64,
     /// Euler step of the wide-open-throttle runs, s.
     pub wot_dt_s: f64,
+    /// How depletion runs (range test, charge depletion) treat their passes.
+    pub depletion: Depletion,
+}
+
+/// How a depletion run — the BEV range test, a plug-in hybrid's
+/// charge-depleting run — treats its passes (`[simulation] depletion`,
+/// docs/model.md §13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Depletion {
+    /// Passes alike to a simulated one (same demand, the battery within its
+    /// limits) follow from the battery alone; the last passes are simulated.
+    #[default]
+    Skip,
+    /// Every pass is simulated.
+    Exact,
 }
 
 impl Default for Simulation {
@@ -55,6 +71,7 @@ impl Default for Simulation {
             fuel_cutoff: true,
             min_rpm_in_gear_rpm: 1200.0,
             wot_dt_s: 0.01,
+            depletion: Depletion::Skip,
         }
     }
 }

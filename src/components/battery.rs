@@ -73,6 +73,11 @@ pub trait Battery {
         dt_s: f64,
     ) -> BatteryStep;
 
+    /// The SOCs between which the electrical state is linear in the SOC
+    /// (its tables' points), increasing; the state is held below the first
+    /// and above the last.
+    fn soc_breakpoints(&self) -> &[f64];
+
     /// Charge capacity, Ah.
     fn capacity_ah(&self) -> f64;
 
@@ -407,6 +412,10 @@ impl Battery for CellPack {
         f64::from(self.series) * self.cell.ocv_v(soc)
     }
 
+    fn soc_breakpoints(&self) -> &[f64] {
+        self.cell.soc_points()
+    }
+
     fn capacity_ah(&self) -> f64 {
         self.capacity_ah
     }
@@ -550,6 +559,12 @@ impl Battery for BatteryModel {
     ) -> BatteryStep {
         match self {
             BatteryModel::Cells(p) => p.step_with(state, soc, terminal_power_w, dt_s),
+        }
+    }
+
+    fn soc_breakpoints(&self) -> &[f64] {
+        match self {
+            BatteryModel::Cells(p) => p.soc_breakpoints(),
         }
     }
 

@@ -222,6 +222,10 @@ impl<M: Motor, B: Battery, T: Transmission> Powertrain for Electric<M, B, T> {
         })
     }
 
+    fn battery(&self) -> Option<&dyn Battery> {
+        Some(&self.battery)
+    }
+
     fn machines(&self) -> Vec<Machine<'_>> {
         vec![Machine {
             role: "motor",

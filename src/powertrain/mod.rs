@@ -27,7 +27,7 @@ pub use runner::{run_steps, StepRecord};
 
 use serde::{Deserialize, Serialize};
 
-use crate::components::battery::{BatteryStep, SocWindow};
+use crate::components::battery::{Battery, BatteryStep, SocWindow};
 use crate::components::transmission::MAX_GEARS;
 use crate::components::{CycleForces, Mappable};
 use crate::kinematics::{Step, StepKind};
@@ -458,6 +458,12 @@ pub trait Powertrain: Traction {
     /// Its pack, if it has one.
     fn storage(&self) -> Option<Storage>;
 
+    /// Its battery, for a procedure that follows the pack alone over
+    /// passes whose demand it knows (`None`: no pack).
+    fn battery(&self) -> Option<&dyn Battery> {
+        None
+    }
+
     /// The charge-depleting/sustaining procedure data, for a hybrid.
     fn hybrid(&self) -> Option<HybridSetup> {
         None
@@ -592,6 +598,10 @@ impl Powertrain for AnyPowertrain {
 
     fn storage(&self) -> Option<Storage> {
         dispatch!(self, pt => pt.storage())
+    }
+
+    fn battery(&self) -> Option<&dyn Battery> {
+        dispatch!(self, pt => pt.battery())
     }
 
     fn hybrid(&self) -> Option<HybridSetup> {

@@ -14,6 +14,7 @@ use crate::powertrain::control::Minimiser;
 use crate::powertrain::{Control, Pass, Powertrain, Stop, Storage, TraceMisses};
 use crate::procedure::{weighted_range, weighted_sum, PreparedCycle};
 use crate::requirement::RequirementCheck;
+use crate::sim::depletion::{PassRecorder, RecordedPass};
 use crate::sim::hybrid::{self, HybridCycleReport, UfInputs};
 use crate::sim::label::{self, LabelReport};
 use crate::sim::performance::{self, Performance};
@@ -341,14 +342,31 @@ fn electric_cycle<P: Powertrain>(
         nominal_energy_j: 0.0,
     });
     let pass = default_pass(vehicle, pt);
-    let t = pt.run_pass(forces, &pass, |r| phases.observe(r));
+    let mut recorder = PassRecorder::new(forces, pass.soc_start);
+    let t = pt.run_pass(forces, &pass, |r| {
+        phases.observe(r);
+        recorder.observe(r);
+    });
+    let consumption = RecordedPass {
+        totals: t,
+        recorder,
+    };
+    let method = vehicle.simulation.depletion;
+    let range_m = range::range_m(
+        pt,
+        forces,
+        &pass,
+        storage.window.min,
+        method,
+        Some(consumption),
+    )?;
     let distance_m = forces.kinematics().distance_m();
     let dc = wh_per_km(t.chemical_j, distance_m);
     let ac = dc / storage.charger_efficiency;
     Ok(CycleReport {
         energy_wh_per_km: ac,
         ghg_g_per_km: ac * vehicle.grid_ghg_g_per_kwh / 1000.0,
-        range_km: range::range_m(pt, forces, &pass, storage.window.min)? / 1000.0,
+        range_km: range_m / 1000.0,
         electric: Some(ElectricCycleReport {
             electricity_dc_wh_per_km: dc,
             electricity_ac_wh_per_km: ac,
@@ -373,7 +391,7 @@ fn hybrid_cycle<P: Powertrain>(
     let (mass, r_w) = (vehicle.test_mass_kg(), vehicle.glider.wheel_radius_m);
     let plug_in = pt.hybrid().is_some_and(|h| h.plug_in);
     let cd = if plug_in {
-        hybrid::cd_run(pt, forces, mass, r_w)?
+        hybrid::cd_run(pt, forces, mass, r_w, vehicle.simulation.depletion)?
     } else {
         Default::default()
     };

@@ -7,6 +7,8 @@
 //! Generic over any [`Powertrain`] with a pack and an engine: the procedure
 //! needs only its [`HybridSetup`] and [`Storage`] and passes it runs.
 
+use std::ops::ControlFlow;
+
 use serde::Serialize;
 
 use crate::components::CycleForces;
@@ -15,7 +17,9 @@ use crate::powertrain::control::Minimiser;
 use crate::powertrain::{
     Control, CycleTotals, HybridSetup, Pass, Powertrain, Stop, Storage, TraceMisses,
 };
+use crate::sim::depletion::Depleting;
 use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
+use crate::vehicle::Depletion;
 
 /// Runs the SOC balancing may take.
 const MAX_CS_RUNS: usize = 10;
@@ -89,13 +93,21 @@ fn hybrid_of(pt: &impl Powertrain) -> Option<(HybridSetup, Storage)> {
 }
 
 /// The CD run: passes of the cycle from the top of the window until the CS
-/// SOC is reached (empty for a powertrain that is no hybrid).
-pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64) -> Result<CdRun> {
+/// SOC is reached (empty for a powertrain that is no hybrid), passes
+/// skipped as `method` says (only all-electric passes without trace misses
+/// are alike).
+pub fn cd_run(
+    pt: &impl Powertrain,
+    forces: &CycleForces,
+    mass_kg: f64,
+    r_w: f64,
+    method: Depletion,
+) -> Result<CdRun> {
     let mut cd = CdRun::default();
     let Some((setup, storage)) = hybrid_of(pt) else {
         return Ok(cd);
     };
-    let mut pass = Pass {
+    let pass = Pass {
         mass_kg,
         wheel_radius_m: r_w,
         soc_start: storage.window.max,
@@ -104,11 +116,7 @@ pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64
         control: Control::ChargeDepleting,
     };
     let mut first_start = None;
-    let mut bound = usize::MAX;
-    let mut done = 0;
-    while done < bound {
-        let t = pt.run_pass(forces, &pass, |_| {});
-        done += 1;
+    let take = |t: &CycleTotals| {
         if first_start.is_none() {
             first_start = t.electric_until_m.map(|d| cd.range_m + d);
         }
@@ -121,19 +129,22 @@ pub fn cd_run(pt: &impl Powertrain, forces: &CycleForces, mass_kg: f64, r_w: f64
             fuel_j: t.fuel_j,
             chemical_j: t.chemical_j,
         });
-        // A pass that does not deplete the pack would repeat without end:
-        // the CD run ends there.
-        if t.stopped || t.distance_m <= 0.0 || t.soc_end >= pass.soc_start {
-            break;
+        // A pass that drives nowhere ends the CD run (as one that does not
+        // deplete the pack does).
+        if t.distance_m <= 0.0 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
         }
-        if done == 1 {
-            let drop = pass.soc_start - t.soc_end;
-            bound =
-                crate::sim::range::pass_bound(pass.soc_start, setup.cs_soc_target, drop, forces)?;
-        }
-        pass.soc_start = t.soc_end;
-        pass.engine_on = t.engine_on_at_end;
-    }
+    };
+    let run = Depleting {
+        pt,
+        forces,
+        pass,
+        stop_soc: setup.cs_soc_target,
+        method,
+    };
+    run.run(None, |t| t.misses.steps == 0, take)?;
     cd.electric_range_m = first_start.unwrap_or(cd.range_m);
     Ok(cd)
 }

@@ -4,6 +4,7 @@
 //! procedure, the BEV range test, phase results and label figures,
 //! wide-open-throttle performance, per-step traces and machine maps.
 
+pub mod depletion;
 pub mod evaluate;
 pub mod hybrid;
 pub mod label;

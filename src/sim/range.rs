@@ -4,9 +4,13 @@
 //! deliver the demanded power (counted by its delivered share; motor-limit
 //! trace misses do not end it).
 
+use std::ops::ControlFlow;
+
 use crate::components::CycleForces;
 use crate::error::{Error, Result};
-use crate::powertrain::{Pass, Powertrain, Stop};
+use crate::powertrain::{CycleTotals, Pass, Powertrain, Stop};
+use crate::sim::depletion::{Depleting, Ending, RecordedPass};
+use crate::vehicle::Depletion;
 
 /// Most cycle steps a depletion (range or charge-depleting) run may take,
 /// over all its passes: 2·10⁷ steps (some 1.5 million km of 1 Hz driving).
@@ -39,37 +43,42 @@ pub fn pass_bound(
 
 /// Range from `pass`'s start repeating the cycle until the SOC falls to
 /// `soc_min` or the battery is exhausted, m; infinite when a pass does not
-/// lower the SOC. The number of passes is bounded by [`pass_bound`].
+/// lower the SOC. `consumption`, when given, is the cycle's consumption pass
+/// from the same start (the whole window, no stop) with its recording: it is
+/// the range test's first pass when no step of it was battery-limited (the
+/// limits then never bound, and the range pass's wider window changes
+/// nothing). Passes are skipped as `method` says; their number is bounded by
+/// [`pass_bound`].
 pub fn range_m(
     pt: &impl Powertrain,
     forces: &CycleForces,
     pass: &Pass,
     soc_min: f64,
+    method: Depletion,
+    consumption: Option<RecordedPass>,
 ) -> Result<f64> {
-    let mut pass = Pass {
+    let pass = Pass {
         stop: Stop::Range { soc_min },
         ..*pass
     };
+    let first = consumption.filter(|c| c.totals.battery_limited_steps == 0);
     let mut distance_m = 0.0;
-    let mut bound = usize::MAX;
-    let mut done = 0;
-    while done < bound {
-        let t = pt.run_pass(forces, &pass, |_| {});
+    let take = |t: &CycleTotals| {
         distance_m += t.distance_m;
-        done += 1;
-        if t.stopped {
-            return Ok(distance_m);
-        }
-        let drop = pass.soc_start - t.soc_end;
-        if drop <= 0.0 {
-            // A pass that does not deplete the pack (downhill, or regen
-            // exceeding use) can be repeated without end.
-            return Ok(f64::INFINITY);
-        }
-        if done == 1 {
-            bound = pass_bound(pass.soc_start, soc_min, drop, forces)?;
-        }
-        pass.soc_start = t.soc_end;
-    }
-    Ok(distance_m)
+        ControlFlow::Continue(())
+    };
+    let run = Depleting {
+        pt,
+        forces,
+        pass,
+        stop_soc: soc_min,
+        method,
+    };
+    let ending = run.run(first, |_| true, take)?;
+    // A pass that does not deplete the pack (downhill, or regeneration
+    // exceeding use) can be repeated without end.
+    Ok(match ending {
+        Ending::NotDepleting => f64::INFINITY,
+        Ending::Stopped | Ending::Bounded => distance_m,
+    })
 }

@@ -163,6 +163,11 @@ impl Cell {
         }
     }
 
+    /// The SOC axis of the tables, increasing.
+    pub fn soc_points(&self) -> &[f64] {
+        self.ocv_v.x()
+    }
+
     /// Open-circuit voltage at `soc`, V.
     #[inline]
     pub fn ocv_v(&self, soc: f64) -> f64 {

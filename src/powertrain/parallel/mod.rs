@@ -323,6 +323,10 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E
         })
     }
 
+    fn battery(&self) -> Option<&dyn Battery> {
+        Some(&self.battery)
+    }
+
     fn hybrid(&self) -> Option<HybridSetup> {
         let s0 = self.control.equivalence_factor;
         let (knob, knob_step) = match self.control.strategy {

@@ -1,0 +1,169 @@
+//! Depletion runs — the BEV range test (docs/model.md §13) and a plug-in
+//! hybrid's charge-depleting run (§14) — repeat a cycle until the SOC
+//! reaches a stop value: tens of passes that differ only in the SOC they
+//! start from. With [`Depletion::Skip`] most of them follow from the battery
+//! alone.
+//!
+//! A pass's battery demand, the terminal power P_k of every step, does not
+//! depend on the SOC while no engine runs and no battery limit is reached:
+//! the motor ignores the bus voltage, and charge-depleting control takes the
+//! electric point drawing the least power whatever the SOC. Such a pass is
+//! recorded once ([`PassRecorder`]); a later pass from another SOC is then
+//! followed in [`BINS`] bins of about equal SOC drop:
+//!
+//! * a step draws the chemical energy V_oc·I·Δt = P·c(κP)·Δt, κ = R/V_oc²,
+//!   c(x) = 2/(1 + √(1 − 4x)) = 1 + x + 2x² + 5x³ + 14x⁴ + 42x⁵ + …; a
+//!   bin's chemical energy is its terminal energy plus Σ_j C_j·κ^j·Σ
+//!   Δt·P^(j+1) over its discharge and its charge steps (moments recorded
+//!   once), κ at the bin's middle, plus a first-order term for where in the
+//!   bin the loss falls;
+//! * the SOC follows the open-circuit energy Q·∫V_oc dSOC, which the steps
+//!   lower by their chemical energy less ½·(dV_oc/dSOC)·Q·Σ ΔSOC² (a step's
+//!   voltage is the one at its start), inverted exactly on the pieces of SOC
+//!   where the battery's state is linear ([`Battery::soc_breakpoints`]); a
+//!   bin that may cross a breakpoint is followed in its recorded bins.
+//!
+//! A pass is skipped only when it stays clear of the stop SOC, within the
+//! window, and every bin's peak powers stay [`HEADROOM`] inside the
+//! battery's electrical limits; from the first pass that does not, the
+//! passes are simulated, and they decide the end. A model must reproduce
+//! the pass it was recorded from within [`SELF_CHECK`] of its SOC drop.
+//!
+//! [`Battery::soc_breakpoints`]: crate::components::battery::Battery::soc_breakpoints
+
+mod model;
+mod record;
+
+use std::ops::ControlFlow;
+
+pub use model::{HEADROOM, SELF_CHECK};
+pub use record::{PassRecorder, BINS, RECORDED_BINS};
+
+use crate::components::CycleForces;
+use crate::error::Result;
+use crate::powertrain::{CycleTotals, Pass, Powertrain};
+use crate::sim::range::pass_bound;
+use crate::vehicle::Depletion;
+use model::PassModel;
+
+/// A pass already run with a recorder, to be taken as a depletion's first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedPass {
+    /// Its totals.
+    pub totals: CycleTotals,
+    /// Its recording.
+    pub recorder: PassRecorder,
+}
+
+/// How a depletion run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// The stop rule ended a pass, or the caller did.
+    Stopped,
+    /// A pass did not lower the SOC: it would repeat without end.
+    NotDepleting,
+    /// The pass bound was reached.
+    Bounded,
+}
+
+/// A depletion run of a powertrain over one cycle.
+#[derive(Debug, Clone, Copy)]
+pub struct Depleting<'a, P> {
+    /// The powertrain.
+    pub pt: &'a P,
+    /// The cycle's forces.
+    pub forces: &'a CycleForces,
+    /// The first pass; its stop rule ends the run.
+    pub pass: Pass,
+    /// Where the stop rule ends the run, SOC.
+    pub stop_soc: f64,
+    /// Whether alike passes are skipped.
+    pub method: Depletion,
+}
+
+impl<P: Powertrain> Depleting<'_, P> {
+    /// Runs the passes, handing each pass's totals to `take` in order until
+    /// it breaks, a pass stops or does not lower the SOC, or the passes reach
+    /// [`pass_bound`] of the first. Passes are simulated, or with
+    /// [`Depletion::Skip`] predicted where a recorded pass is alike: no engine
+    /// on, no battery-limited step, and `alike` of its totals. `first`, when
+    /// given, is the first pass already run.
+    pub fn run(
+        self,
+        mut first: Option<RecordedPass>,
+        alike: impl Fn(&CycleTotals) -> bool,
+        mut take: impl FnMut(&CycleTotals) -> ControlFlow<()>,
+    ) -> Result<Ending> {
+        let Depleting {
+            pt,
+            forces,
+            mut pass,
+            stop_soc,
+            method,
+        } = self;
+        let pack = match (method, pt.battery(), pt.storage()) {
+            (Depletion::Skip, Some(battery), Some(storage)) => Some((battery, storage.window)),
+            _ => None,
+        };
+        // Whether a model is still sought: once skipping ends, the passes to
+        // the end are simulated.
+        let mut seeking = pack.is_some();
+        let mut model: Option<PassModel<'_>> = None;
+        let mut bound = usize::MAX;
+        let mut done = 0;
+        while done < bound {
+            let t = match model.as_ref().and_then(|m| m.predict(pass.soc_start)) {
+                Some(t) => t,
+                None => {
+                    seeking &= model.take().is_none();
+                    let run = first
+                        .take()
+                        .unwrap_or_else(|| simulate(pt, forces, &pass, seeking));
+                    let t = run.totals;
+                    let usable = !t.stopped
+                        && !pass.engine_on
+                        && t.engine_starts == 0
+                        && !t.engine_on_at_end
+                        && t.battery_limited_steps == 0
+                        && t.soc_end < pass.soc_start
+                        && alike(&t);
+                    if let (true, true, Some((battery, window))) = (seeking, usable, pack) {
+                        let (recorder, start) = (&run.recorder, pass.soc_start);
+                        model = PassModel::new(battery, window, stop_soc, recorder, start, t);
+                    }
+                    t
+                }
+            };
+            done += 1;
+            if take(&t).is_break() || t.stopped {
+                return Ok(Ending::Stopped);
+            }
+            if t.soc_end >= pass.soc_start {
+                return Ok(Ending::NotDepleting);
+            }
+            if done == 1 {
+                let drop = pass.soc_start - t.soc_end;
+                bound = pass_bound(pass.soc_start, stop_soc, drop, forces)?;
+            }
+            pass.soc_start = t.soc_end;
+            pass.engine_on = t.engine_on_at_end;
+        }
+        Ok(Ending::Bounded)
+    }
+}
+
+/// Simulates `pass`, recording it when `record`.
+fn simulate<P: Powertrain>(
+    pt: &P,
+    forces: &CycleForces,
+    pass: &Pass,
+    record: bool,
+) -> RecordedPass {
+    let mut recorder = PassRecorder::new(forces, pass.soc_start);
+    let totals = if record {
+        pt.run_pass(forces, pass, |r| recorder.observe(r))
+    } else {
+        pt.run_pass(forces, pass, |_| {})
+    };
+    RecordedPass { totals, recorder }
+}

@@ -1,5 +1,5 @@
 //! A whole vehicle: glider, powertrain, fuel, test procedure, requirements
-//! and simulation settings, with its mass breakdown (MODEL.md §8).
+//! and simulation settings, with its mass breakdown (docs/model.md §8).
 //!
 //! [`VehicleBuilder`] assembles one in code and derives the masses as the
 //! vehicle-file loader does (test mass = glider + powertrain components +
@@ -16,10 +16,10 @@ use crate::components::transmission::Shift;
 use crate::components::Glider;
 use crate::error::Result;
 use crate::kinematics::Scheme;
-use crate::powertrain::{AnyPowertrain, Powertrain};
+use crate::powertrain::{AnyPowertrain, ConventionalControl, Powertrain};
 use crate::procedure::Procedure;
 use crate::requirement::{ecocar_requirements, EcocarTargets, Requirement};
-use crate::units::MPS_PER_MPH;
+use crate::units::{MPS_PER_MPH, RADPS_PER_RPM};
 
 /// The built-in EcoCAR glider file (also shipped as `vehicles/glider.toml`).
 pub const ECOCAR_GLIDER_TOML: &str = include_str!("../vehicles/glider.toml");
@@ -28,7 +28,7 @@ pub const ECOCAR_GLIDER_TOML: &str = include_str!("../vehicles/glider.toml");
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Simulation {
-    /// Discretisation scheme (MODEL.md §2).
+    /// Discretisation scheme (docs/model.md §2).
     pub scheme: Scheme,
     /// Simulation step, s: finer than a cycle's own step resamples it; by
     /// default every cycle runs at its own step.
@@ -76,7 +76,20 @@ impl Default for Simulation {
     }
 }
 
-/// Settings of the performance tests (MODEL.md §9).
+impl Simulation {
+    /// The control settings of a conventional car simulated with these
+    /// settings (shift strategy, idle fuel, fuel cut-off, drivability floor).
+    pub fn conventional_control(&self) -> ConventionalControl {
+        ConventionalControl {
+            shift: self.shift,
+            idle_fuel: self.idle_fuel,
+            fuel_cutoff: self.fuel_cutoff,
+            min_in_gear_radps: self.min_rpm_in_gear_rpm * RADPS_PER_RPM,
+        }
+    }
+}
+
+/// Settings of the performance tests (docs/model.md §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PerformanceTest {
     /// Euler step, s.
@@ -103,7 +116,7 @@ impl Default for PerformanceTest {
     }
 }
 
-/// Mass breakdown (MODEL.md §8), kg; absent components are `None`.
+/// Mass breakdown (docs/model.md §8), kg; absent components are `None`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct MassBreakdown {
     /// Test mass: the sum of everything below.
@@ -229,7 +242,7 @@ impl<P: Powertrain> VehicleBuilder<P> {
         self
     }
 
-    /// The vehicle, with its mass breakdown (MODEL.md §8).
+    /// The vehicle, with its mass breakdown (docs/model.md §8).
     pub fn build(mut self) -> Vehicle<P> {
         self.vehicle.mass = mass_breakdown(
             &self.vehicle.glider,
@@ -293,7 +306,7 @@ impl<P: Powertrain> Vehicle<P> {
         }
     }
 
-    /// Test mass (MODEL.md §8), kg.
+    /// Test mass (docs/model.md §8), kg.
     pub fn test_mass_kg(&self) -> f64 {
         self.mass.test
     }

@@ -6,11 +6,11 @@
 //! [`Engine::at_speed`] gives the engine at one speed, so a solver that
 //! prices several torques at that speed evaluates the speed-dependent part
 //! once. Where fuel power is affine in torque at fixed speed (the Willans
-//! model, MODEL.md §5), [`EngineAtSpeed::fuel_line`] returns that line — a
+//! model, docs/model.md §5), [`EngineAtSpeed::fuel_line`] returns that line — a
 //! capability the hybrid's ECMS uses for its exact closed-form candidates;
 //! solvers fall back to searching torques where it is absent.
 //!
-//! Models: [`WillansEngine`] (MODEL.md §5) and [`MapEngine`] (a measured
+//! Models: [`WillansEngine`] (docs/model.md §5) and [`MapEngine`] (a measured
 //! fuel map, scaled by displacement as §5 scales the Willans family).
 //! Vehicle files load an [`EngineModel`], the closed set of models a file
 //! can name; code may implement [`Engine`] for its own model and use it in
@@ -64,7 +64,94 @@ pub trait Engine {
         let point = self.at_speed(speed_radps);
         (torque_nm > 0.0 && torque_nm <= point.max_torque_nm()).then(|| point.efficiency(torque_nm))
     }
+
+    /// Whether delivering brake power `brake_w` (≥ 0) at `speed_radps`
+    /// certainly takes more fuel power than `limit_w`: a cheap test before
+    /// [`Engine::at_speed`] that lets the gear choice skip gears which could
+    /// not be chosen. The default never says so.
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        let _ = (speed_radps, brake_w, limit_w);
+        false
+    }
+
+    /// Calls `visitor` with the concrete engine: itself, or the model an
+    /// enum of models holds (so that a cycle pass dispatches on the model
+    /// once, not on every query).
+    fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(self)
+    }
 }
+
+/// Receives an engine as its concrete model ([`Engine::visit`]).
+pub trait EngineVisitor {
+    /// What the visit returns.
+    type Output;
+
+    /// Called with the concrete engine.
+    fn visit<E: Engine>(self, engine: &E) -> Self::Output;
+}
+
+/// A borrowed engine is the engine.
+impl<E: Engine> Engine for &E {
+    type AtSpeed<'a>
+        = E::AtSpeed<'a>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn at_speed(&self, speed_radps: f64) -> Self::AtSpeed<'_> {
+        (**self).at_speed(speed_radps)
+    }
+
+    #[inline(always)]
+    fn idle_speed_radps(&self) -> f64 {
+        (**self).idle_speed_radps()
+    }
+
+    #[inline(always)]
+    fn max_speed_radps(&self) -> f64 {
+        (**self).max_speed_radps()
+    }
+
+    fn mass_kg(&self) -> f64 {
+        (**self).mass_kg()
+    }
+
+    #[inline(always)]
+    fn peaks(&self) -> EnginePeaks {
+        (**self).peaks()
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self, speed_radps: f64) -> f64 {
+        (**self).max_torque_nm(speed_radps)
+    }
+
+    #[inline(always)]
+    fn fuel_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        (**self).fuel_power_w(speed_radps, torque_nm)
+    }
+
+    fn efficiency(&self, speed_radps: f64, torque_nm: f64) -> Option<f64> {
+        (**self).efficiency(speed_radps, torque_nm)
+    }
+
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        (**self).fuel_exceeds(speed_radps, brake_w, limit_w)
+    }
+
+    fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {
+        (**self).visit(visitor)
+    }
+}
+
+/// Relative margin a [`Engine::fuel_exceeds`] test leaves for rounding.
+pub const FUEL_TEST_MARGIN: f64 = 1e-9;
 
 /// An engine at one crank speed.
 pub trait EngineAtSpeed: Copy {
@@ -98,7 +185,7 @@ pub struct FuelLine {
     pub fuel_w_per_nm: f64,
 }
 
-/// A Willans engine at one crank speed (MODEL.md §5).
+/// A Willans engine at one crank speed (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedPoint {
     /// Crank speed, rad/s.
@@ -139,6 +226,7 @@ impl EngineAtSpeed for SpeedPoint {
 
 /// Characteristic points of an engine's full-load curve.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct EnginePeaks {
     /// Peak power, W.
     pub power_w: f64,
@@ -217,7 +305,7 @@ pub fn argmax(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum EngineModel {
-    /// The Willans model (MODEL.md §5), the default.
+    /// The Willans model (docs/model.md §5), the default.
     Willans(WillansEngine),
     /// A measured fuel map (`model = "map"`).
     Map(MapEngine),
@@ -325,5 +413,14 @@ impl Engine for EngineModel {
     #[inline(always)]
     fn max_torque_nm(&self, speed_radps: f64) -> f64 {
         each_model!(EngineModel, self, e => e.max_torque_nm(speed_radps))
+    }
+
+    #[inline(always)]
+    fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
+        each_model!(EngineModel, self, e => e.fuel_exceeds(speed_radps, brake_w, limit_w))
+    }
+
+    fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {
+        each_model!(EngineModel, self, e => visitor.visit(e))
     }
 }

@@ -4,12 +4,12 @@
 //! T (N·m, > 0 motoring, < 0 generating): the electrical (DC) power
 //! P_el(ω, T) (W, < 0 charging), the torque envelope |T| ≤ T_max(ω) and the
 //! highest allowed speed ω_max (the model is never evaluated above it: a step
-//! that needs more is a trace miss, MODEL.md §12). [`Motor::at_speed`] gives
+//! that needs more is a trace miss, docs/model.md §12). [`Motor::at_speed`] gives
 //! the machine at one speed; where P_el is affine in T on each branch (the
 //! Willans model), [`MotorAtSpeed::lines`] returns the branches — a
 //! capability the hybrid's ECMS uses for its closed-form candidates.
 //!
-//! Models: [`WillansMotor`] (MODEL.md §12) and [`MapMotor`] (a measured
+//! Models: [`WillansMotor`] (docs/model.md §12) and [`MapMotor`] (a measured
 //! map, scaled by power as §12 scales the Willans machine). Vehicle files
 //! load a [`MotorModel`]; code may implement [`Motor`] for its own model.
 
@@ -102,6 +102,84 @@ pub trait Motor {
         }
         best
     }
+
+    /// Calls `visitor` with the concrete machine: itself, or the model an
+    /// enum of models holds (so that a cycle pass dispatches on the model
+    /// once, not on every query).
+    fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(self)
+    }
+}
+
+/// Receives a machine as its concrete model ([`Motor::visit`]).
+pub trait MotorVisitor {
+    /// What the visit returns.
+    type Output;
+
+    /// Called with the concrete machine.
+    fn visit<M: Motor>(self, motor: &M) -> Self::Output;
+}
+
+/// A borrowed machine is the machine.
+impl<M: Motor> Motor for &M {
+    type AtSpeed<'a>
+        = M::AtSpeed<'a>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn at_speed(&self, speed_radps: f64) -> Self::AtSpeed<'_> {
+        (**self).at_speed(speed_radps)
+    }
+
+    #[inline(always)]
+    fn max_speed_radps(&self) -> f64 {
+        (**self).max_speed_radps()
+    }
+
+    #[inline(always)]
+    fn peak_torque_nm(&self) -> f64 {
+        (**self).peak_torque_nm()
+    }
+
+    #[inline(always)]
+    fn peak_power_w(&self) -> f64 {
+        (**self).peak_power_w()
+    }
+
+    fn mass_kg(&self) -> f64 {
+        (**self).mass_kg()
+    }
+
+    #[inline(always)]
+    fn max_torque_nm(&self, speed_radps: f64) -> f64 {
+        (**self).max_torque_nm(speed_radps)
+    }
+
+    #[inline(always)]
+    fn electrical_power_w(&self, speed_radps: f64, torque_nm: f64) -> f64 {
+        (**self).electrical_power_w(speed_radps, torque_nm)
+    }
+
+    #[inline(always)]
+    fn base_speed_radps(&self) -> f64 {
+        (**self).base_speed_radps()
+    }
+
+    fn efficiency(&self, speed_radps: f64, torque_nm: f64) -> Option<f64> {
+        (**self).efficiency(speed_radps, torque_nm)
+    }
+
+    fn peak_efficiency(&self) -> EfficiencyPoint {
+        (**self).peak_efficiency()
+    }
+
+    fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output {
+        (**self).visit(visitor)
+    }
 }
 
 /// A machine at one shaft speed.
@@ -136,7 +214,7 @@ pub struct MotorLines {
     pub loss_torque_nm: f64,
 }
 
-/// A Willans machine at one speed (MODEL.md §12).
+/// A Willans machine at one speed (docs/model.md §12).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotorSpeedLine {
     /// Shaft speed, rad/s.
@@ -200,6 +278,7 @@ pub const PEAK_EFFICIENCY_TORQUES: usize = 100;
 
 /// An operating point and its efficiency.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct EfficiencyPoint {
     /// Efficiency, fraction.
     pub efficiency: f64,
@@ -213,7 +292,7 @@ pub struct EfficiencyPoint {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum MotorModel {
-    /// The Willans model (MODEL.md §12), the default.
+    /// The Willans model (docs/model.md §12), the default.
     Willans(WillansMotor),
     /// A measured map (`model = "map"`).
     Map(MapMotor),
@@ -343,5 +422,9 @@ impl Motor for MotorModel {
 
     fn mass_kg(&self) -> f64 {
         each_model!(MotorModel, self, m => m.mass_kg())
+    }
+
+    fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output {
+        each_model!(MotorModel, self, m => visitor.visit(m))
     }
 }

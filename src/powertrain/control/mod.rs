@@ -9,7 +9,7 @@
 //! * [`Ecms`]: equivalent-consumption minimisation H = P_f + s·P_chem over
 //!   configuration and torque split, s adapted to the SOC error (Paganelli
 //!   et al., 2002; Guzzella & Sciarretta, *Vehicle Propulsion Systems*,
-//!   §7.3), with the exact few-candidates minimiser of MODEL.md §14 where the
+//!   §7.3), with the exact few-candidates minimiser of docs/model.md §14 where the
 //!   offer has affine lines, a search otherwise, and a fine grid as the test
 //!   oracle;
 //! * [`Thermostat`]: engine on/off by an SOC band, the baseline.
@@ -132,6 +132,7 @@ pub trait Controller {
 
 /// The charge-sustaining strategy named in `[hybrid] strategy`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Strategy {
     /// Equivalent-consumption minimisation.

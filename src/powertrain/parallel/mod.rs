@@ -1,4 +1,4 @@
-//! Parallel P2 plug-in hybrid (MODEL.md §14): engine – clutch – motor –
+//! Parallel P2 plug-in hybrid (docs/model.md §14): engine – clutch – motor –
 //! stepped gearbox – final drive, electrical accessory load on the battery.
 //!
 //! Modes per step: electric (clutch open, engine off, no fuel), hybrid (clutch
@@ -6,9 +6,11 @@
 //! engine and motor), regenerative braking (clutch open) and standstill
 //! (engine off). How propulsion steps are served is the energy management's
 //! choice ([`crate::powertrain::control`]): this module offers it the gears
-//! and the feasible splits ([`SplitOffer`]), serves braking and standstill,
-//! and falls back to full load of both machines when no split can meet the
-//! demand (a trace miss, its deficit measured at the wheel).
+//! and the feasible splits
+//! ([`SplitOffer`](crate::powertrain::control::SplitOffer)), serves braking
+//! and standstill, and falls back to full load of both machines when no
+//! split can meet the demand (a trace miss, its deficit measured at the
+//! wheel).
 //!
 //! At a fixed input speed both Willans models are affine in torque (the
 //! motor with a kink at zero torque), and the battery's chemical power is a
@@ -22,14 +24,15 @@ pub use offer::GearState;
 use super::control::{
     ChargeDepleting, ControlSettings, Controller, CsController, HybridStep, Minimiser, Strategy,
 };
+use super::conventional::default_launch_speed_radps;
 use super::{
     run_steps, Control, CsKnob, CycleTotals, ElectricalSettings, HybridSetup, Machine, Mode, Pass,
     Powertrain, PowertrainMasses, StepLosses, StepOutcome, StepRecord, StepServer, Storage,
     TraceColumns, Traction, WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
-use crate::components::engine::{Engine, EngineAtSpeed, EngineModel};
-use crate::components::motor::{Motor, MotorAtSpeed, MotorModel};
+use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
+use crate::components::motor::{Motor, MotorAtSpeed, MotorModel, MotorVisitor};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, EngineMap, MotorMap};
 use crate::kinematics::{Step, StepKind};
@@ -67,6 +70,44 @@ pub struct Parallel<E = EngineModel, M = MotorModel, B = BatteryModel, T = Gearb
     pub hybrid: HybridSettings,
     /// Charge-sustaining strategy and its parameters.
     pub control: ControlSettings,
+}
+
+impl<E: Engine, M, B, T> Parallel<E, M, B, T> {
+    /// `engine` and `motor` at the input of `gearbox`, fed by `battery`
+    /// within `window`, the engine launching at its peak-torque speed in
+    /// full-load runs ([`default_launch_speed_radps`]).
+    #[allow(clippy::too_many_arguments)] // one argument per part; none has a default
+    pub fn new(
+        engine: E,
+        motor: M,
+        gearbox: T,
+        battery: B,
+        window: SocWindow,
+        electrical: ElectricalSettings,
+        hybrid: HybridSettings,
+        control: ControlSettings,
+    ) -> Self {
+        Parallel {
+            launch_speed_radps: default_launch_speed_radps(&engine),
+            engine,
+            motor,
+            gearbox,
+            battery,
+            window,
+            electrical,
+            hybrid,
+            control,
+        }
+    }
+
+    /// The same powertrain with the engine launching at
+    /// `launch_speed_radps`, rad/s.
+    pub fn with_launch_speed_radps(self, launch_speed_radps: f64) -> Self {
+        Parallel {
+            launch_speed_radps,
+            ..self
+        }
+    }
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
@@ -201,7 +242,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
 
     /// The configured charge-sustaining controller with base equivalence
     /// factor `factor` (ECMS's s₀; the thermostat's gear-choice factor).
-    pub fn cs_controller(&self, factor: f64, minimiser: Minimiser) -> CsController {
+    pub(crate) fn cs_controller(&self, factor: f64, minimiser: Minimiser) -> CsController {
         CsController::new(&self.control, self.hybrid.cs_soc_target, factor, minimiser)
     }
 
@@ -263,8 +304,66 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
     }
 }
 
-impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E, M, B, T> {
-    fn run_pass<O: FnMut(&StepRecord<'_>)>(
+/// A pass over `forces`, run with the engine and the motor as their
+/// concrete models: [`EngineFirst`] takes the engine's, then [`MotorThen`]
+/// the motor's.
+struct ConcretePass<'a, E, M, B, T, O> {
+    pt: &'a Parallel<E, M, B, T>,
+    forces: &'a CycleForces,
+    pass: &'a Pass,
+    observe: O,
+}
+
+/// The engine's visit of a [`ConcretePass`].
+struct EngineFirst<'a, E, M, B, T, O>(ConcretePass<'a, E, M, B, T, O>);
+
+/// The motor's visit of a [`ConcretePass`], with the concrete engine.
+struct MotorThen<'a, X, E, M, B, T, O> {
+    engine: &'a X,
+    pass: ConcretePass<'a, E, M, B, T, O>,
+}
+
+impl<'a, E, M: Motor, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> EngineVisitor
+    for EngineFirst<'a, E, M, B, T, O>
+{
+    type Output = CycleTotals;
+
+    fn visit<X: Engine>(self, engine: &X) -> CycleTotals {
+        let pass = self.0;
+        pass.pt.motor.visit(MotorThen { engine, pass })
+    }
+}
+
+impl<X: Engine, E, M, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> MotorVisitor
+    for MotorThen<'_, X, E, M, B, T, O>
+{
+    type Output = CycleTotals;
+
+    fn visit<Y: Motor>(self, motor: &Y) -> CycleTotals {
+        let ConcretePass {
+            pt,
+            forces,
+            pass,
+            observe,
+        } = self.pass;
+        let concrete = Parallel {
+            engine: self.engine,
+            motor,
+            gearbox: &pt.gearbox,
+            battery: &pt.battery,
+            window: pt.window,
+            electrical: pt.electrical,
+            launch_speed_radps: pt.launch_speed_radps,
+            hybrid: pt.hybrid,
+            control: pt.control,
+        };
+        concrete.serve_pass(forces, pass, observe)
+    }
+}
+
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
+    /// Runs a pass with these (concrete) component models.
+    fn serve_pass<O: FnMut(&StepRecord<'_>)>(
         &self,
         forces: &CycleForces,
         pass: &Pass,
@@ -295,6 +394,22 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E
                 run_steps(&mut server, forces, pass, start_fuel_j, observe)
             }
         }
+    }
+}
+
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E, M, B, T> {
+    fn run_pass<O: FnMut(&StepRecord<'_>)>(
+        &self,
+        forces: &CycleForces,
+        pass: &Pass,
+        observe: O,
+    ) -> CycleTotals {
+        self.engine.visit(EngineFirst(ConcretePass {
+            pt: self,
+            forces,
+            pass,
+            observe,
+        }))
     }
 
     fn masses(&self) -> PowertrainMasses {

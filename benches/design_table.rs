@@ -14,6 +14,7 @@ use pevsize::components::CycleForces;
 use pevsize::powertrain::{Control, Pass, Powertrain, Stop};
 use pevsize::procedure::PreparedCycle;
 use pevsize::sim::wheels::WheelSums;
+use pevsize::vehicle::Depletion;
 use pevsize::Vehicle;
 
 /// Rounds per measurement; the best is kept.
@@ -116,12 +117,27 @@ fn main() {
         "1",
         ""
     );
-    for (label, file, goal) in [
-        ("HR-V (hrv.toml)", "hrv.toml", 16.0),
-        ("BEV 6:1 with range", "bev_6to1.toml", 105.0),
-        ("PHEV CD + CS + UF", "phev.toml", 320.0),
+    // Each depletion run both ways: its passes skipped (the default) and
+    // every pass simulated (the reference the skip is tested against).
+    for (label, file, goal, depletion) in [
+        ("HR-V (hrv.toml)", "hrv.toml", 16.0, Depletion::Skip),
+        (
+            "BEV 6:1 with range",
+            "bev_6to1.toml",
+            105.0,
+            Depletion::Skip,
+        ),
+        (
+            "  all passes (exact)",
+            "bev_6to1.toml",
+            105.0,
+            Depletion::Exact,
+        ),
+        ("PHEV CD + CS + UF", "phev.toml", 320.0, Depletion::Skip),
+        ("  all passes (exact)", "phev.toml", 320.0, Depletion::Exact),
     ] {
-        let vehicle = load(file);
+        let mut vehicle = load(file);
+        vehicle.simulation.depletion = depletion;
         let cycles = cycles(&vehicle);
         let t = best_time_s(|| {
             let report = pevsize::evaluate_on(black_box(&vehicle), &cycles).unwrap();

@@ -74,7 +74,7 @@ pub fn range_m(
         stop_soc: soc_min,
         method,
     };
-    let ending = run.run(first, |_| true, take)?;
+    let ending = run.run(first, |_| true, take)?.ending;
     // A pass that does not deplete the pack (downhill, or regeneration
     // exceeding use) can be repeated without end.
     Ok(match ending {

@@ -6,6 +6,7 @@ mod bad_inputs;
 mod cli;
 mod common;
 mod conventional;
+mod depletion;
 mod docs;
 mod edges;
 mod electric;

@@ -66,6 +66,17 @@ pub enum Ending {
     Bounded,
 }
 
+/// What a depletion run did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Run {
+    /// How it ended.
+    pub ending: Ending,
+    /// Passes taken.
+    pub passes: usize,
+    /// Of them, passes simulated (a given first pass included).
+    pub simulated: usize,
+}
+
 /// A depletion run of a powertrain over one cycle.
 #[derive(Debug, Clone, Copy)]
 pub struct Depleting<'a, P> {
@@ -93,7 +104,7 @@ impl<P: Powertrain> Depleting<'_, P> {
         mut first: Option<RecordedPass>,
         alike: impl Fn(&CycleTotals) -> bool,
         mut take: impl FnMut(&CycleTotals) -> ControlFlow<()>,
-    ) -> Result<Ending> {
+    ) -> Result<Run> {
         let Depleting {
             pt,
             forces,
@@ -110,11 +121,15 @@ impl<P: Powertrain> Depleting<'_, P> {
         let mut seeking = pack.is_some();
         let mut model: Option<PassModel<'_>> = None;
         let mut bound = usize::MAX;
-        let mut done = 0;
-        while done < bound {
+        let (mut done, mut simulated) = (0, 0);
+        let ending = loop {
+            if done >= bound {
+                break Ending::Bounded;
+            }
             let t = match model.as_ref().and_then(|m| m.predict(pass.soc_start)) {
                 Some(t) => t,
                 None => {
+                    simulated += 1;
                     seeking &= model.take().is_none();
                     let run = first
                         .take()
@@ -136,10 +151,10 @@ impl<P: Powertrain> Depleting<'_, P> {
             };
             done += 1;
             if take(&t).is_break() || t.stopped {
-                return Ok(Ending::Stopped);
+                break Ending::Stopped;
             }
             if t.soc_end >= pass.soc_start {
-                return Ok(Ending::NotDepleting);
+                break Ending::NotDepleting;
             }
             if done == 1 {
                 let drop = pass.soc_start - t.soc_end;
@@ -147,8 +162,12 @@ impl<P: Powertrain> Depleting<'_, P> {
             }
             pass.soc_start = t.soc_end;
             pass.engine_on = t.engine_on_at_end;
-        }
-        Ok(Ending::Bounded)
+        };
+        Ok(Run {
+            ending,
+            passes: done,
+            simulated,
+        })
     }
 }
 

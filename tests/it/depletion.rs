@@ -1,0 +1,171 @@
+//! Depletion runs with skipped passes (`[simulation] depletion = "skip"`,
+//! docs/model.md §13) equal the all-passes runs (`"exact"`) within 1e-4
+//! relative: on every shipped file with a pack and on random packs, and
+//! they do skip passes.
+
+use std::ops::ControlFlow;
+
+use proptest::prelude::*;
+
+use pevsize::components::CycleForces;
+use pevsize::powertrain::{Control, Pass, Powertrain, Stop};
+use pevsize::sim::depletion::{Depleting, Run};
+use pevsize::vehicle::Depletion;
+use pevsize::Vehicle;
+
+use crate::common::{variant, vehicle};
+
+/// Largest relative difference allowed between the two methods.
+const TOLERANCE: f64 = 1e-4;
+
+/// The numbers of `value` by their JSON path.
+fn numbers(value: &serde_json::Value, path: String, out: &mut Vec<(String, f64)>) {
+    match value {
+        serde_json::Value::Number(n) => out.push((path, n.as_f64().unwrap())),
+        serde_json::Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                numbers(item, format!("{path}[{i}]"), out);
+            }
+        }
+        serde_json::Value::Object(fields) => {
+            for (key, item) in fields {
+                numbers(item, format!("{path}.{key}"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The per-cycle and weighted figures of `car` evaluated with `method`.
+fn figures(car: &Vehicle, method: Depletion) -> Vec<(String, f64)> {
+    let mut car = car.clone();
+    car.simulation.depletion = method;
+    let report = serde_json::to_value(pevsize::evaluate(&car).unwrap()).unwrap();
+    let mut out = Vec::new();
+    for part in ["cycles", "weighted"] {
+        numbers(&report[part], part.to_string(), &mut out);
+    }
+    out
+}
+
+/// `None` when every figure of `car` with skipped passes is within
+/// [`TOLERANCE`] of the all-passes one, else the first that is not.
+fn first_difference(car: &Vehicle) -> Option<String> {
+    let exact = figures(car, Depletion::Exact);
+    let skip = figures(car, Depletion::Skip);
+    assert_eq!(exact.len(), skip.len());
+    exact.iter().zip(&skip).find_map(|((path, a), (other, b))| {
+        assert_eq!(path, other);
+        let off = (a - b).abs() > TOLERANCE * a.abs().max(b.abs()) + 1e-12;
+        let off = off || a.is_finite() != b.is_finite();
+        off.then(|| format!("{path}: exact {a}, skip {b}"))
+    })
+}
+
+#[test]
+fn skipped_passes_equal_all_passes_on_the_shipped_files() {
+    for file in ["bev.toml", "bev_6to1.toml", "phev.toml", "hev.toml"] {
+        let car = Vehicle::from_file(&vehicle(file)).unwrap();
+        assert_eq!(first_difference(&car), None, "{file}");
+    }
+}
+
+/// The range runs (BEV) or charge-depleting runs (PHEV) of `file` over
+/// each of its cycles with `method`.
+fn depletion_runs(file: &str, method: Depletion) -> Vec<Run> {
+    let car = Vehicle::from_file(&vehicle(file)).unwrap();
+    let pt = car.powertrain.as_ref().unwrap();
+    let storage = pt.storage().unwrap();
+    let (stop, stop_soc, control) = match pt.hybrid() {
+        Some(h) => (
+            Stop::AtSoc(h.cs_soc_target),
+            h.cs_soc_target,
+            Control::ChargeDepleting,
+        ),
+        None => {
+            let soc_min = storage.window.min;
+            (Stop::Range { soc_min }, soc_min, Control::Default)
+        }
+    };
+    let pass = Pass {
+        mass_kg: car.test_mass_kg(),
+        wheel_radius_m: car.glider.wheel_radius_m,
+        soc_start: storage.window.max,
+        engine_on: false,
+        stop,
+        control,
+    };
+    let sim = &car.simulation;
+    let cycles = car.procedure.prepare(sim.scheme, sim.dt_s).unwrap();
+    cycles
+        .iter()
+        .map(|c| {
+            let forces = CycleForces::new(c.kinematics.clone(), &car.glider);
+            let run = Depleting {
+                pt,
+                forces: &forces,
+                pass,
+                stop_soc,
+                method,
+            };
+            run.run(None, |_| true, |_| ControlFlow::Continue(()))
+                .unwrap()
+        })
+        .collect()
+}
+
+/// The shipped BEV's range runs simulate only their first and last passes,
+/// and so do the PHEV's charge-depleting runs that stay electric (its US06
+/// runs blend in the engine and are simulated pass by pass).
+#[test]
+fn the_shipped_depletion_runs_simulate_only_their_first_and_last_passes() {
+    for (file, long_runs) in [("bev_6to1.toml", 4), ("phev.toml", 1)] {
+        let skip = depletion_runs(file, Depletion::Skip);
+        let exact = depletion_runs(file, Depletion::Exact);
+        let mut skipping = 0;
+        for (s, e) in skip.iter().zip(&exact) {
+            assert_eq!((s.ending, s.passes), (e.ending, e.passes), "{file}");
+            assert_eq!(e.simulated, e.passes, "{file}: exact simulates every pass");
+            if e.passes >= 10 && s.simulated == 2 {
+                skipping += 1;
+            }
+        }
+        assert_eq!(skipping, long_runs, "{file}: {skip:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn skipped_passes_equal_all_passes_on_random_bev_packs(
+        series in 60u32..140,
+        parallel in 1u32..9,
+        soc_min in 0.05f64..0.3,
+        soc_max in 0.8f64..0.98,
+        accessory_w in 0.0f64..4000.0,
+    ) {
+        let car = variant("bev_6to1.toml", &format!(
+            "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
+             soc_min = {soc_min}\nsoc_max = {soc_max}\n\
+             [electrical]\naccessory_w = {accessory_w}\n"
+        ));
+        prop_assert_eq!(first_difference(&car), None);
+    }
+
+    #[test]
+    fn skipped_passes_equal_all_passes_on_random_phev_packs(
+        series in 80u32..130,
+        parallel in 1u32..5,
+        soc_min in 0.05f64..0.25,
+        soc_max in 0.8f64..0.98,
+        accessory_w in 0.0f64..3000.0,
+    ) {
+        let car = variant("phev.toml", &format!(
+            "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
+             soc_min = {soc_min}\nsoc_max = {soc_max}\n\
+             [electrical]\naccessory_w = {accessory_w}\n"
+        ));
+        prop_assert_eq!(first_difference(&car), None);
+    }
+}

@@ -134,38 +134,45 @@ fn the_shipped_depletion_runs_simulate_only_their_first_and_last_passes() {
     }
 }
 
+/// Overrides of a random pack: series and parallel cell counts, SOC window
+/// (its bottom in `soc_min`, its top in 0.8..0.98) and accessory load (W,
+/// below `accessory_max_w`).
+fn random_pack(
+    series: std::ops::Range<u32>,
+    parallel: std::ops::Range<u32>,
+    soc_min: std::ops::Range<f64>,
+    accessory_max_w: f64,
+) -> impl Strategy<Value = String> {
+    (
+        series,
+        parallel,
+        soc_min,
+        0.8f64..0.98,
+        0.0..accessory_max_w,
+    )
+        .prop_map(|(series, parallel, soc_min, soc_max, accessory_w)| {
+            format!(
+                "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
+                 soc_min = {soc_min}\nsoc_max = {soc_max}\n\
+                 [electrical]\naccessory_w = {accessory_w}\n"
+            )
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
     #[test]
     fn skipped_passes_equal_all_passes_on_random_bev_packs(
-        series in 60u32..140,
-        parallel in 1u32..9,
-        soc_min in 0.05f64..0.3,
-        soc_max in 0.8f64..0.98,
-        accessory_w in 0.0f64..4000.0,
+        pack in random_pack(60..140, 1..9, 0.05..0.3, 4000.0),
     ) {
-        let car = variant("bev_6to1.toml", &format!(
-            "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
-             soc_min = {soc_min}\nsoc_max = {soc_max}\n\
-             [electrical]\naccessory_w = {accessory_w}\n"
-        ));
-        prop_assert_eq!(first_difference(&car), None);
+        prop_assert_eq!(first_difference(&variant("bev_6to1.toml", &pack)), None);
     }
 
     #[test]
     fn skipped_passes_equal_all_passes_on_random_phev_packs(
-        series in 80u32..130,
-        parallel in 1u32..5,
-        soc_min in 0.05f64..0.25,
-        soc_max in 0.8f64..0.98,
-        accessory_w in 0.0f64..3000.0,
+        pack in random_pack(80..130, 1..5, 0.05..0.25, 3000.0),
     ) {
-        let car = variant("phev.toml", &format!(
-            "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
-             soc_min = {soc_min}\nsoc_max = {soc_max}\n\
-             [electrical]\naccessory_w = {accessory_w}\n"
-        ));
-        prop_assert_eq!(first_difference(&car), None);
+        prop_assert_eq!(first_difference(&variant("phev.toml", &pack)), None);
     }
 }

@@ -156,7 +156,7 @@ impl Bin {
     }
 }
 
-/// Records a pass's battery demand for a [`PassModel`]: give it every
+/// Records a pass's battery demand for the depletion model: give it every
 /// step of one whole pass of the cycle it was made for. Fixed size, no
 /// allocation.
 #[derive(Debug, Clone, PartialEq)]

@@ -166,6 +166,14 @@ impl PackElectrical {
         self.v_oc * 2.0 * terminal_w / (self.v_oc + root)
     }
 
+    /// A lower bound on [`PackElectrical::chemical_w`] at `terminal_w`, W:
+    /// the terminal power itself (the tangent of the convex chemical power
+    /// at zero), less 10⁻¹² of it for rounding. Cheaper than the square root.
+    #[inline]
+    pub fn chemical_w_floor(&self, terminal_w: f64) -> f64 {
+        terminal_w - 1e-12 * terminal_w.abs()
+    }
+
     /// Terminal powers (discharge side, charge side) at which the marginal
     /// chemical power d(chem)/dP equals `slope` (> 0), W.
     #[inline]
@@ -789,6 +797,21 @@ mod tests {
             .build(Some(Path::new("/nonexistent")))
             .unwrap_err();
         assert_eq!(field_of(missing), "battery.cell");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_chemical_power_floor_is_never_above_the_chemical_power(
+            v_oc in 1.0f64..1000.0,
+            r_discharge_ohm in 1e-4f64..1.0,
+            r_charge_ohm in 1e-4f64..1.0,
+            share in -2.0f64..1.5,
+        ) {
+            let pack = PackElectrical { v_oc, r_charge_ohm, r_discharge_ohm };
+            // Up to beyond the matched-load power V²/(4R) and into charging.
+            let terminal_w = share * v_oc * v_oc / (4.0 * r_discharge_ohm);
+            proptest::prop_assert!(pack.chemical_w_floor(terminal_w) <= pack.chemical_w(terminal_w));
+        }
     }
 
     #[test]

@@ -10,9 +10,17 @@
 //! replace a fine grid (MODEL.md §14), which stays as the oracle. Without
 //! lines (measured maps), a grid of [`SEARCH_GRID`] torques and a
 //! golden-section refinement around the best of them search the split.
+//!
+//! Pricing is lazy, the choice unchanged: a torque found twice is priced
+//! once; an option is priced only when the lower bound P_f + s·P_term (the
+//! chemical power is at least the terminal power) can undercut the best so
+//! far, and a gear with lines is passed over when that bound over its whole
+//! torque range cannot; the chosen step is built once, at the end.
 
-use super::{cheapest, Controller, HybridStep, SplitConfig, SplitOffer};
+use super::{Controller, HybridStep, SplitConfig, SplitOffer};
 use crate::components::battery::PackState;
+use crate::components::engine::FuelLine;
+use crate::components::motor::MotorLines;
 use crate::powertrain::WheelDemand;
 
 /// Torques of the coarse grid of the search used without affine lines.
@@ -53,77 +61,81 @@ impl Ecms {
         (self.base_factor + self.soc_gain * (self.soc_target - soc)).max(0.0)
     }
 
-    /// Engine torques worth evaluating in one configuration, within [lo, hi],
-    /// from the affine lines (`None` without them).
+    /// Engine torques worth evaluating in one configuration with lines
+    /// `(engine, motor)`, within [lo, hi].
     #[inline]
     fn candidates<C: SplitConfig>(
         config: &C,
+        (engine, motor): (FuelLine, MotorLines),
         accessory_w: f64,
         pack: &PackState,
         s: f64,
         (lo, hi): (f64, f64),
-    ) -> Option<[f64; 7]> {
+    ) -> Candidates {
         let input_nm = config.input_torque_nm();
-        let mut out = [lo, hi, input_nm.clamp(lo, hi), lo, lo, lo, lo];
-        let (engine, motor) = config.lines()?;
+        let mut out = Candidates::default();
+        for engine_nm in [lo, hi, input_nm.clamp(lo, hi)] {
+            out.push(engine_nm);
+        }
         let speed = config.speed_radps();
         if s <= 0.0 || speed <= 0.0 {
-            return Some(out);
+            return out;
         }
         // dP_b/dT_e is −ω/e (motoring) or −e·ω (generating); dP_f/dT_e = ω/e_engine.
-        let slopes = [speed / motor.e, speed * motor.e];
-        for (i, k) in slopes.into_iter().enumerate() {
+        for k in [speed / motor.e, speed * motor.e] {
             let marginal = engine.fuel_w_per_nm / (s * k);
             if marginal <= 0.0 {
                 continue;
             }
-            for (j, terminal_w) in pack
-                .electrical
-                .terminal_w_at_marginal(marginal)
-                .into_iter()
-                .enumerate()
-            {
-                let motor_nm = config
-                    .motor_torque_for_power_nm(terminal_w - accessory_w)
-                    .unwrap_or(0.0);
-                out[3 + 2 * i + j] = (input_nm - motor_nm).clamp(lo, hi);
+            for terminal_w in pack.electrical.terminal_w_at_marginal(marginal) {
+                let motor_nm = config.motor_torque_for_power_nm(terminal_w - accessory_w);
+                out.push((input_nm - motor_nm).clamp(lo, hi));
             }
         }
-        Some(out)
+        out
     }
 
-    /// H at engine torque `engine_nm`, with its step.
+    /// A lower bound on H over the engine torques [lo, hi] of a
+    /// configuration with motor lines `motor`, W. H ≥ P_f + s·P_term (the
+    /// chemical power is at least the terminal power); P_f grows with T_e
+    /// and P_term falls, dropping where the motor turns generator (its
+    /// branch (e·T + T_loss)·ω tends to T_loss·ω at T → 0⁻), so that bound
+    /// is lowest at lo, at hi or just past the kink T_e = T_in. Less 10⁻⁹ of
+    /// its terms for rounding.
     #[inline]
-    fn cost<'o, O: SplitOffer>(
+    fn floor<'o, O: SplitOffer>(
         offer: &'o O,
         config: &O::Config<'o>,
+        motor: MotorLines,
         pack: &PackState,
         s: f64,
-        engine_nm: f64,
-    ) -> Option<(f64, HybridStep)> {
-        offer
-            .split(config, engine_nm)
-            .map(|step| (step.fuel_w + s * pack.chemical_w(step.terminal_w), step))
-    }
-
-    #[inline]
-    fn consider<'o, O: SplitOffer>(
-        best: &mut Option<(f64, HybridStep)>,
-        offer: &'o O,
-        config: &O::Config<'o>,
-        pack: &PackState,
-        s: f64,
-        engine_nm: f64,
-    ) {
-        if let Some((cost, step)) = Self::cost(offer, config, pack, s, engine_nm) {
-            cheapest(best, cost, step);
+        (lo, hi): (f64, f64),
+    ) -> f64 {
+        let mut floor = f64::INFINITY;
+        let mut scale = 0.0;
+        let mut bound = |fuel_w: f64, terminal_w: f64| {
+            floor = floor.min(fuel_w + s * pack.electrical.chemical_w_floor(terminal_w));
+            scale += fuel_w.abs() + s * terminal_w.abs();
+        };
+        for engine_nm in [lo, hi] {
+            if let Some(step) = offer.split(config, engine_nm) {
+                bound(step.fuel_w, step.terminal_w);
+            }
         }
+        let input_nm = config.input_torque_nm();
+        if lo < input_nm && input_nm < hi {
+            if let Some(step) = offer.split(config, input_nm) {
+                let generating_w = motor.loss_torque_nm * config.speed_radps();
+                bound(step.fuel_w, generating_w + offer.accessory_w());
+            }
+        }
+        floor - 1e-9 * scale
     }
 
     /// Without affine lines: the best of a grid, refined by golden section
     /// in the cells beside it.
     fn search<'o, O: SplitOffer>(
-        best: &mut Option<(f64, HybridStep)>,
+        choice: &mut Choice<O::Config<'o>>,
         offer: &'o O,
         config: &O::Config<'o>,
         pack: &PackState,
@@ -131,7 +143,7 @@ impl Ecms {
         (lo, hi): (f64, f64),
     ) {
         let at = |i: usize| lo + (hi - lo) * i as f64 / SEARCH_GRID as f64;
-        let h = |t: f64| Self::cost(offer, config, pack, s, t).map_or(f64::INFINITY, |c| c.0);
+        let h = |t: f64| split_cost(offer, config, pack, s, t).unwrap_or(f64::INFINITY);
         let mut best_i = 0;
         let mut best_h = f64::INFINITY;
         for i in 0..=SEARCH_GRID {
@@ -139,7 +151,7 @@ impl Ecms {
             if value < best_h {
                 (best_i, best_h) = (i, value);
             }
-            Self::consider(best, offer, config, pack, s, at(i));
+            choice.consider_split(offer, config, pack, s, at(i));
         }
         let (mut a, mut b) = (
             at(best_i.saturating_sub(1)),
@@ -154,7 +166,126 @@ impl Ecms {
                 a = x1;
             }
         }
-        Self::consider(best, offer, config, pack, s, 0.5 * (a + b));
+        choice.consider_split(offer, config, pack, s, 0.5 * (a + b));
+    }
+}
+
+/// H of the split with engine torque `engine_nm`, W.
+#[inline]
+fn split_cost<'o, O: SplitOffer>(
+    offer: &'o O,
+    config: &O::Config<'o>,
+    pack: &PackState,
+    s: f64,
+    engine_nm: f64,
+) -> Option<f64> {
+    offer
+        .split(config, engine_nm)
+        .map(|step| step.fuel_w + s * pack.chemical_w(step.terminal_w))
+}
+
+/// Most candidate torques in one configuration: the two bounds, the kink
+/// and a stationary point per motor branch and battery branch.
+const MAX_CANDIDATES: usize = 7;
+
+/// The distinct engine torques to price in one configuration, in the order
+/// found (a torque found twice has one price: pricing it again cannot win).
+#[derive(Debug, Clone, Copy, Default)]
+struct Candidates {
+    torques_nm: [f64; MAX_CANDIDATES],
+    len: usize,
+}
+
+impl Candidates {
+    #[inline]
+    fn push(&mut self, torque_nm: f64) {
+        if !self.as_slice().contains(&torque_nm) {
+            self.torques_nm[self.len] = torque_nm;
+            self.len += 1;
+        }
+    }
+
+    #[inline]
+    fn as_slice(&self) -> &[f64] {
+        &self.torques_nm[..self.len]
+    }
+}
+
+/// The cheapest option of a step so far: its H (W), configuration and
+/// engine torque (N·m; `None`: electric). Its step is built once, at the end.
+#[derive(Debug, Clone, Copy)]
+struct Best<C> {
+    cost: f64,
+    config: C,
+    engine_nm: Option<f64>,
+}
+
+/// The options of one step, the cheapest kept (ties: the first). An option
+/// whose lower bound on H is above the best's H cannot be kept and is not
+/// priced (which changes nothing but the work).
+#[derive(Debug, Clone, Copy)]
+struct Choice<C> {
+    best: Option<Best<C>>,
+}
+
+impl<C: SplitConfig> Choice<C> {
+    /// H an option must undercut to be kept, W (+∞ before the first; NaN
+    /// when the first was NaN, which nothing undercuts).
+    #[inline]
+    fn bound(&self) -> f64 {
+        self.best.map_or(f64::INFINITY, |b| b.cost)
+    }
+
+    #[inline]
+    fn keep(&mut self, cost: f64, config: &C, engine_nm: Option<f64>) {
+        if self.best.is_none_or(|b| cost < b.cost) {
+            self.best = Some(Best {
+                cost,
+                config: *config,
+                engine_nm,
+            });
+        }
+    }
+
+    /// The electric option of `config` (terminal power `terminal_w`), H = s·P_chem.
+    #[inline]
+    fn consider_electric(&mut self, config: &C, pack: &PackState, s: f64, terminal_w: f64) {
+        if s * pack.electrical.chemical_w_floor(terminal_w) > self.bound() {
+            return;
+        }
+        self.keep(s * pack.chemical_w(terminal_w), config, None);
+    }
+
+    /// The split of `config` with engine torque `engine_nm`.
+    #[inline]
+    fn consider_split<'o, O: SplitOffer<Config<'o> = C>>(
+        &mut self,
+        offer: &'o O,
+        config: &C,
+        pack: &PackState,
+        s: f64,
+        engine_nm: f64,
+    ) {
+        let Some(step) = offer.split(config, engine_nm) else {
+            return;
+        };
+        if step.fuel_w + s * pack.electrical.chemical_w_floor(step.terminal_w) > self.bound() {
+            return;
+        }
+        let cost = step.fuel_w + s * pack.chemical_w(step.terminal_w);
+        self.keep(cost, config, Some(engine_nm));
+    }
+
+    /// The step of the kept option, with its equivalence factor `s`.
+    #[inline]
+    fn step<'o, O: SplitOffer<Config<'o> = C>>(&self, offer: &'o O, s: f64) -> Option<HybridStep> {
+        let best = self.best?;
+        let mut step = match best.engine_nm {
+            None => offer.electric(&best.config),
+            Some(engine_nm) => offer.split(&best.config, engine_nm),
+        }?;
+        step.equivalence_factor = s;
+        Some(step)
     }
 }
 
@@ -168,39 +299,128 @@ impl Controller for Ecms {
     ) -> Option<HybridStep> {
         let s = self.factor(soc);
         let accessory_w = offer.accessory_w();
-        let mut best = None;
+        let mut choice = Choice { best: None };
         for index in 0..offer.config_count() {
-            let config = offer.config(index, demand);
-            if let Some(step) = offer.electric(&config, pack) {
-                cheapest(&mut best, s * pack.chemical_w(step.terminal_w), step);
+            let Some(config) = offer.config(index, demand, pack) else {
+                continue;
+            };
+            if let Some(step) = offer.electric(&config) {
+                choice.consider_electric(&config, pack, s, step.terminal_w);
             }
-            let Some(range) = offer.engine_torque_range(&config, pack) else {
+            let Some(range) = offer.engine_torque_range(&config) else {
                 continue;
             };
             match self.minimiser {
-                Minimiser::FewCandidates => {
-                    match Self::candidates(&config, accessory_w, pack, s, range) {
-                        Some(candidates) => {
-                            for engine_nm in candidates {
-                                Self::consider(&mut best, offer, &config, pack, s, engine_nm);
-                            }
+                Minimiser::FewCandidates => match config.lines() {
+                    Some(lines) => {
+                        if Self::floor(offer, &config, lines.1, pack, s, range) > choice.bound() {
+                            continue;
                         }
-                        None => Self::search(&mut best, offer, &config, pack, s, range),
+                        let candidates =
+                            Self::candidates(&config, lines, accessory_w, pack, s, range);
+                        for &engine_nm in candidates.as_slice() {
+                            choice.consider_split(offer, &config, pack, s, engine_nm);
+                        }
                     }
-                }
+                    None => Self::search(&mut choice, offer, &config, pack, s, range),
+                },
                 Minimiser::FineGrid { points } => {
                     let (lo, hi) = range;
                     let n = points.max(2);
                     for i in 0..n {
                         let engine_nm = lo + (hi - lo) * i as f64 / (n - 1) as f64;
-                        Self::consider(&mut best, offer, &config, pack, s, engine_nm);
+                        choice.consider_split(offer, &config, pack, s, engine_nm);
                     }
                 }
+            }
+        }
+        choice.step(offer, s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::components::battery::Battery;
+    use crate::powertrain::AnyPowertrain;
+
+    /// Every distinct candidate of every gear priced, the cheapest kept
+    /// (ties: the first): the choice without any bound.
+    fn unbounded<O: SplitOffer>(
+        ecms: &Ecms,
+        offer: &O,
+        demand: &WheelDemand,
+        pack: &PackState,
+        soc: f64,
+    ) -> Option<HybridStep> {
+        let s = ecms.factor(soc);
+        let mut best: Option<(f64, HybridStep)> = None;
+        let mut keep = |cost: f64, step: HybridStep| {
+            if best.is_none_or(|(c, _)| cost < c) {
+                best = Some((cost, step));
+            }
+        };
+        for index in 0..offer.config_count() {
+            let Some(config) = offer.config(index, demand, pack) else {
+                continue;
+            };
+            if let Some(step) = offer.electric(&config) {
+                keep(s * pack.chemical_w(step.terminal_w), step);
+            }
+            let Some(range) = offer.engine_torque_range(&config) else {
+                continue;
+            };
+            let lines = config.lines().unwrap();
+            let candidates = Ecms::candidates(&config, lines, offer.accessory_w(), pack, s, range);
+            for &engine_nm in candidates.as_slice() {
+                let step = offer.split(&config, engine_nm).unwrap();
+                keep(step.fuel_w + s * pack.chemical_w(step.terminal_w), step);
             }
         }
         best.map(|(_, mut step)| {
             step.equivalence_factor = s;
             step
         })
+    }
+
+    #[test]
+    fn the_bounds_change_no_choice() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/phev.toml");
+        let car = crate::Vehicle::from_file(&path).unwrap();
+        let Some(AnyPowertrain::Parallel(phev)) = &car.powertrain else {
+            panic!("phev.toml is a parallel hybrid");
+        };
+        let mut ecms = Ecms {
+            base_factor: 2.5,
+            soc_gain: 5.0,
+            soc_target: 0.3,
+            minimiser: Minimiser::FewCandidates,
+        };
+        let (mut served, mut hybrid) = (0, 0);
+        for i in 0..4000 {
+            let (speed_mps, force_n) = (0.25 * (i % 160) as f64, -1500.0 + 4.0 * (i % 1750) as f64);
+            let soc = 0.12 + 0.8 * ((i * 37) % 101) as f64 / 100.0;
+            ecms.base_factor = 1.5 + 2.0 * ((i * 53) % 89) as f64 / 88.0;
+            let demand = WheelDemand {
+                force_n,
+                speed_mps,
+                wheel_radius_m: car.glider.wheel_radius_m,
+            };
+            let pack = phev.battery.pack_state(soc, phev.window, 1.0);
+            let expected = unbounded(&ecms, phev.as_ref(), &demand, &pack, soc);
+            let got = ecms.propulsion(phev.as_ref(), &demand, &pack, soc);
+            assert_eq!(
+                got, expected,
+                "speed {speed_mps} m/s, force {force_n} N, SOC {soc}"
+            );
+            hybrid += usize::from(got.is_some_and(|s| s.engine_on()));
+            served += usize::from(got.is_some());
+        }
+        assert!(
+            hybrid > 1000 && served > 3000,
+            "{hybrid} hybrid of {served} served"
+        );
     }
 }

@@ -76,9 +76,8 @@ pub trait SplitConfig: Copy {
     /// Torque asked at the gearbox input, N·m.
     fn input_torque_nm(&self) -> f64;
 
-    /// The motor torque whose electrical power is `power_w` at this speed,
-    /// N·m (`None` when the motor cannot run at this speed).
-    fn motor_torque_for_power_nm(&self, power_w: f64) -> Option<f64>;
+    /// The motor torque whose electrical power is `power_w` at this speed, N·m.
+    fn motor_torque_for_power_nm(&self, power_w: f64) -> f64;
 
     /// The affine engine fuel line and motor branches at this speed, when
     /// both models have them (the closed-form ECMS candidates need them).
@@ -96,19 +95,22 @@ pub trait SplitOffer {
     /// Number of configurations (gears).
     fn config_count(&self) -> usize;
 
-    /// Configuration `index` for `demand`.
-    fn config(&self, index: usize, demand: &WheelDemand) -> Self::Config<'_>;
+    /// Configuration `index` for `demand` with the pack in state `pack`,
+    /// or `None` when no machine of it can run at the demand's speed (the
+    /// configuration then offers nothing).
+    fn config(
+        &self,
+        index: usize,
+        demand: &WheelDemand,
+        pack: &PackState,
+    ) -> Option<Self::Config<'_>>;
 
     /// The motor alone serving the configuration, or `None` beyond its limits.
-    fn electric<'a>(&'a self, config: &Self::Config<'a>, pack: &PackState) -> Option<HybridStep>;
+    fn electric<'a>(&'a self, config: &Self::Config<'a>) -> Option<HybridStep>;
 
     /// The engine torques for which a split in this configuration is
     /// feasible, N·m.
-    fn engine_torque_range<'a>(
-        &'a self,
-        config: &Self::Config<'a>,
-        pack: &PackState,
-    ) -> Option<(f64, f64)>;
+    fn engine_torque_range<'a>(&'a self, config: &Self::Config<'a>) -> Option<(f64, f64)>;
 
     /// The split with engine torque `engine_nm` (within the range).
     fn split<'a>(&'a self, config: &Self::Config<'a>, engine_nm: f64) -> Option<HybridStep>;
@@ -238,11 +240,15 @@ pub(crate) fn cheapest(best: &mut Option<(f64, HybridStep)>, cost: f64, step: Hy
 pub(crate) fn best_over_gears<'o, O: SplitOffer>(
     offer: &'o O,
     demand: &WheelDemand,
+    pack: &PackState,
     mut option: impl FnMut(&O::Config<'o>) -> Option<(f64, HybridStep)>,
 ) -> Option<HybridStep> {
     let mut best = None;
     for index in 0..offer.config_count() {
-        if let Some((cost, step)) = option(&offer.config(index, demand)) {
+        let Some(config) = offer.config(index, demand, pack) else {
+            continue;
+        };
+        if let Some((cost, step)) = option(&config) {
             cheapest(&mut best, cost, step);
         }
     }
@@ -256,8 +262,8 @@ pub(crate) fn best_electric<O: SplitOffer>(
     demand: &WheelDemand,
     pack: &PackState,
 ) -> Option<HybridStep> {
-    best_over_gears(offer, demand, |c| {
-        offer.electric(c, pack).map(|s| (s.terminal_w, s))
+    best_over_gears(offer, demand, pack, |c| {
+        offer.electric(c).map(|s| (s.terminal_w, s))
     })
 }
 
@@ -269,8 +275,8 @@ pub(crate) fn engine_assist<O: SplitOffer>(
     demand: &WheelDemand,
     pack: &PackState,
 ) -> Option<HybridStep> {
-    best_over_gears(offer, demand, |c| {
-        let (lo, _) = offer.engine_torque_range(c, pack)?;
+    best_over_gears(offer, demand, pack, |c| {
+        let (lo, _) = offer.engine_torque_range(c)?;
         offer.split(c, lo).map(|s| (s.fuel_w, s))
     })
 }

@@ -31,8 +31,8 @@ impl Thermostat {
         demand: &WheelDemand,
         pack: &PackState,
     ) -> Option<HybridStep> {
-        best_over_gears(offer, demand, |c| {
-            let (lo, hi) = offer.engine_torque_range(c, pack)?;
+        best_over_gears(offer, demand, pack, |c| {
+            let (lo, hi) = offer.engine_torque_range(c)?;
             let wanted_nm = c.input_torque_nm() + self.charge_w / c.speed_radps();
             let step = offer.split(c, wanted_nm.clamp(lo, hi))?;
             let cost = step.fuel_w + self.equivalence_factor * pack.chemical_w(step.terminal_w);

@@ -84,11 +84,11 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         let mut best = self.standstill();
         best.mode = Mode::Regen;
         for gear in 0..self.gearbox.gear_count() {
-            let gs = self.config(gear, &regen);
-            let Some(line) = gs.motor else { continue };
-            let (lo, _) = self.motor_torque_range(&line, pack);
-            let torque = gs.input_torque_nm.max(lo).min(0.0);
-            let step = self.point(Mode::Regen, &gs, &line, 0.0, torque);
+            let Some(gs) = self.config(gear, &regen, pack) else {
+                continue;
+            };
+            let torque = gs.input_torque_nm.max(gs.motor_range_nm.0).min(0.0);
+            let step = self.point(Mode::Regen, &gs, 0.0, torque);
             if step.terminal_w < best.terminal_w {
                 best = step;
             }
@@ -119,9 +119,10 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         };
         let mut best_wheel_w = f64::NEG_INFINITY;
         for gear in 0..self.gearbox.gear_count() {
-            let gs = self.config(gear, demand);
-            let Some(line) = gs.motor else { continue };
-            let motor_nm = self.motor_torque_range(&line, pack).1.max(0.0);
+            let Some(gs) = self.config(gear, demand, pack) else {
+                continue;
+            };
+            let motor_nm = gs.motor_range_nm.1.max(0.0);
             let engine_nm = gs.engine.map_or(0.0, |e| e.max_torque_nm());
             let wheel_w = (motor_nm + engine_nm) * gs.speed_radps * self.gearbox.efficiency();
             if wheel_w > best_wheel_w {
@@ -131,7 +132,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
                 } else {
                     Mode::Electric
                 };
-                best = self.point(mode, &gs, &line, engine_nm, motor_nm);
+                best = self.point(mode, &gs, engine_nm, motor_nm);
                 if let Some(engine) = gs.engine {
                     best.engine_speed_radps = gs.speed_radps;
                     best.fuel_w = engine.fuel_power_w(engine_nm);

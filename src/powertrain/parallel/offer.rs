@@ -11,8 +11,9 @@ use crate::components::transmission::Transmission;
 use crate::powertrain::control::{HybridStep, SplitConfig, SplitOffer};
 use crate::powertrain::{Mode, WheelDemand};
 
-/// One gear at one step: speeds, the torque asked at the gearbox input and
-/// the machines at that speed (`None` when outside their speed ranges).
+/// One gear at one step: speeds, the torque asked at the gearbox input, the
+/// machines at that speed and the motor's torque range this step (a gear
+/// whose input speed the motor cannot run at has no state).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GearState<EA, MA> {
     /// Gear index.
@@ -21,8 +22,11 @@ pub struct GearState<EA, MA> {
     pub speed_radps: f64,
     /// Torque asked at the gearbox input, N·m.
     pub input_torque_nm: f64,
-    /// The motor at this speed (`None` above its maximum speed).
-    pub motor: Option<MA>,
+    /// The motor at this speed.
+    pub motor: MA,
+    /// The motor torques the envelope and the battery allow this step
+    /// (lowest, highest), N·m.
+    pub motor_range_nm: (f64, f64),
     /// The engine at this speed (`None` outside idle..redline).
     pub engine: Option<EA>,
 }
@@ -44,45 +48,46 @@ impl<EA: EngineAtSpeed, MA: MotorAtSpeed> SplitConfig for GearState<EA, MA> {
     }
 
     #[inline]
-    fn motor_torque_for_power_nm(&self, power_w: f64) -> Option<f64> {
-        self.motor.map(|m| m.torque_for_power_nm(power_w))
+    fn motor_torque_for_power_nm(&self, power_w: f64) -> f64 {
+        self.motor.torque_for_power_nm(power_w)
     }
 
     #[inline]
     fn lines(&self) -> Option<(FuelLine, MotorLines)> {
-        Some((self.engine?.fuel_line()?, self.motor?.lines()?))
+        Some((self.engine?.fuel_line()?, self.motor.lines()?))
     }
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
-    /// Gear `gear` for `demand`.
+    /// Gear `gear` for `demand` with the pack in state `pack` (`None` when
+    /// its input speed is above the motor's maximum).
     #[inline]
     pub(super) fn config(
         &self,
         gear: usize,
         demand: &WheelDemand,
-    ) -> GearState<E::AtSpeed<'_>, M::AtSpeed<'_>> {
+        pack: &PackState,
+    ) -> Option<GearState<E::AtSpeed<'_>, M::AtSpeed<'_>>> {
         let r_w = demand.wheel_radius_m;
         let speed = self.gearbox.input_speed_radps(gear, demand.speed_mps, r_w);
+        let motor_ok = speed <= self.motor.max_speed_radps();
+        let motor = motor_ok.then(|| self.motor.at_speed(speed))?;
         let engine_ok =
             speed >= self.engine.idle_speed_radps() && speed <= self.engine.max_speed_radps();
-        GearState {
+        Some(GearState {
             gear,
             speed_radps: speed,
             input_torque_nm: self.gearbox.input_torque_nm(gear, demand.force_n, r_w),
-            motor: (speed <= self.motor.max_speed_radps()).then(|| self.motor.at_speed(speed)),
+            motor,
+            motor_range_nm: self.motor_torque_range(&motor, pack),
             engine: engine_ok.then(|| self.engine.at_speed(speed)),
-        }
+        })
     }
 
     /// The range of motor torque the motor envelope and the battery allow
     /// at this speed, N·m.
     #[inline]
-    pub(super) fn motor_torque_range(
-        &self,
-        line: &impl MotorAtSpeed,
-        pack: &PackState,
-    ) -> (f64, f64) {
+    fn motor_torque_range(&self, line: &impl MotorAtSpeed, pack: &PackState) -> (f64, f64) {
         let acc = self.electrical.accessory_w;
         let hi = line
             .torque_for_power_nm(pack.max_discharge_w - acc)
@@ -100,11 +105,10 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         &self,
         mode: Mode,
         gs: &GearState<EA, impl MotorAtSpeed>,
-        line: &impl MotorAtSpeed,
         engine_nm: f64,
         motor_nm: f64,
     ) -> HybridStep {
-        let motor_w = line.electrical_power_w(motor_nm);
+        let motor_w = gs.motor.electrical_power_w(motor_nm);
         HybridStep {
             mode,
             gear: gs.gear,
@@ -130,27 +134,27 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
     }
 
     #[inline]
-    fn config(&self, index: usize, demand: &WheelDemand) -> Self::Config<'_> {
-        Parallel::config(self, index, demand)
+    fn config(
+        &self,
+        index: usize,
+        demand: &WheelDemand,
+        pack: &PackState,
+    ) -> Option<Self::Config<'_>> {
+        Parallel::config(self, index, demand, pack)
     }
 
     /// The motor alone serving the gear's input torque.
     #[inline]
-    fn electric<'a>(&'a self, gs: &Self::Config<'a>, pack: &PackState) -> Option<HybridStep> {
-        let line = gs.motor?;
-        let (lo, hi) = self.motor_torque_range(&line, pack);
+    fn electric<'a>(&'a self, gs: &Self::Config<'a>) -> Option<HybridStep> {
+        let (lo, hi) = gs.motor_range_nm;
         let torque = gs.input_torque_nm;
-        (torque >= lo && torque <= hi).then(|| self.point(Mode::Electric, gs, &line, 0.0, torque))
+        (torque >= lo && torque <= hi).then(|| self.point(Mode::Electric, gs, 0.0, torque))
     }
 
     #[inline]
-    fn engine_torque_range<'a>(
-        &'a self,
-        gs: &Self::Config<'a>,
-        pack: &PackState,
-    ) -> Option<(f64, f64)> {
-        let (line, engine) = (gs.motor?, gs.engine?);
-        let (motor_lo, motor_hi) = self.motor_torque_range(&line, pack);
+    fn engine_torque_range<'a>(&'a self, gs: &Self::Config<'a>) -> Option<(f64, f64)> {
+        let engine = gs.engine?;
+        let (motor_lo, motor_hi) = gs.motor_range_nm;
         let lo = (gs.input_torque_nm - motor_hi).max(0.0);
         let hi = (gs.input_torque_nm - motor_lo).min(engine.max_torque_nm());
         (lo <= hi).then_some((lo, hi))
@@ -158,14 +162,8 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
 
     #[inline(always)]
     fn split<'a>(&'a self, gs: &Self::Config<'a>, engine_nm: f64) -> Option<HybridStep> {
-        let (line, engine) = (gs.motor?, gs.engine?);
-        let mut step = self.point(
-            Mode::Hybrid,
-            gs,
-            &line,
-            engine_nm,
-            gs.input_torque_nm - engine_nm,
-        );
+        let engine = gs.engine?;
+        let mut step = self.point(Mode::Hybrid, gs, engine_nm, gs.input_torque_nm - engine_nm);
         step.engine_speed_radps = gs.speed_radps;
         step.fuel_w = engine.fuel_power_w(engine_nm);
         Some(step)

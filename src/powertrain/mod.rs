@@ -383,8 +383,13 @@ pub struct HybridSetup {
     pub knob: CsKnob,
     /// Base equivalence factor s₀.
     pub base_factor: f64,
-    /// First knob step of the balancing search.
+    /// Knob step of the balancing search (its scale: first steps are
+    /// bounded by multiples of it).
     pub knob_step: f64,
+    /// Net chemical energy one unit more of the knob retains in a run,
+    /// roughly, J (the first balancing step divides the first run's net
+    /// chemical energy by it).
+    pub knob_chemical_j: f64,
 }
 
 impl HybridSetup {

@@ -17,14 +17,6 @@ use crate::powertrain::{
 };
 use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
 
-/// Runs the SOC balancing may take.
-const MAX_CS_RUNS: usize = 10;
-/// Net chemical energy below this share of the cycle's fuel energy is
-/// SOC-balanced (MODEL.md §14: |ΔSOC|·E_pack within 1 % of the fuel energy).
-const BALANCE_TOLERANCE: f64 = 0.01;
-/// Net chemical energy below this share of the fuel energy needs no correction.
-const EXACT_BALANCE: f64 = 1e-4;
-
 /// One CD pass (the last may end where the CS SOC is reached).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CdPass {
@@ -54,15 +46,17 @@ pub struct CdRun {
     pub demand_j: f64,
 }
 
-/// How the CS result was balanced.
+/// How the CS result was balanced ([`super::balance`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Balance {
-    /// One run ended within the tolerance.
+    /// The first run ended balanced within 10⁻⁴ of its fuel energy and is
+    /// taken as it is.
     Within,
-    /// Fuel interpolated to zero net chemical energy between two runs.
+    /// Fuel interpolated to zero net chemical energy between two runs (or
+    /// extrapolated a little beyond the nearer of two).
     Interpolated,
-    /// No pair of runs bracketed zero; the closest run is reported.
+    /// No pair of runs pinned zero; the closest run is reported.
     Unbalanced,
 }
 
@@ -160,82 +154,7 @@ pub fn cs_run(
         };
         pt.run_pass(forces, &pass, |_| {})
     };
-    Some(balance(
-        &run_at,
-        setup.knob_start(),
-        setup.knob_step,
-        setup.base_factor,
-    ))
-}
-
-/// Balances the CS result over the knob `x` (see [`cs_run`]).
-///
-/// A run whose net chemical energy is below [`EXACT_BALANCE`] of its fuel
-/// energy is taken as it is. Otherwise the knob steps out from `x0` by `dx`
-/// until two runs bracket zero net chemical energy, regula falsi narrows the
-/// bracket until both ends are within [`BALANCE_TOLERANCE`], and the fuel is
-/// interpolated to zero between them (MODEL.md §14); when no pair brackets
-/// zero, the closest run's leftover chemical energy is charged to fuel at
-/// `fuel_per_chemical` (flagged [`Balance::Unbalanced`]). Taking a run that is
-/// merely within the tolerance would credit up to 1 % of the fuel energy in
-/// battery energy — several times the strategy's own sub-optimality.
-fn balance(run_at: &dyn Fn(f64) -> CycleTotals, x0: f64, dx: f64, fuel_per_chemical: f64) -> CsRun {
-    let first = run_at(x0);
-    let exact = |t: &CycleTotals| t.chemical_j.abs() <= EXACT_BALANCE * t.fuel_j;
-    let within = |t: &CycleTotals| t.chemical_j.abs() <= BALANCE_TOLERANCE * t.fuel_j;
-    let result = |t: &CycleTotals, balance, runs| CsRun {
-        fuel_j: t.fuel_j,
-        distance_m: t.distance_m,
-        balance,
-        residual_chemical_j: t.chemical_j,
-        runs,
-        first,
-    };
-    if exact(&first) {
-        return result(&first, Balance::Within, 1);
-    }
-    let (mut a, mut b) = ((x0, first), (x0, first));
-    let mut runs = 1;
-    while (a.1.chemical_j > 0.0) == (b.1.chemical_j > 0.0) {
-        if runs == MAX_CS_RUNS {
-            let closest = if a.1.chemical_j.abs() < b.1.chemical_j.abs() {
-                a.1
-            } else {
-                b.1
-            };
-            // Charge the battery energy left over to fuel at the base factor.
-            let mut out = result(&closest, Balance::Unbalanced, runs);
-            out.fuel_j += fuel_per_chemical * closest.chemical_j;
-            return out;
-        }
-        let direction = if b.1.chemical_j > 0.0 { 1.0 } else { -1.0 };
-        let x = b.0 + direction * dx * f64::from(1 << (runs - 1).min(4));
-        a = b;
-        b = (x, run_at(x));
-        runs += 1;
-        if exact(&b.1) {
-            return result(&b.1, Balance::Within, runs);
-        }
-    }
-    while runs < MAX_CS_RUNS && !(within(&a.1) && within(&b.1)) {
-        let w = a.1.chemical_j / (a.1.chemical_j - b.1.chemical_j);
-        let x = a.0 + w * (b.0 - a.0);
-        let t = run_at(x);
-        runs += 1;
-        if exact(&t) {
-            return result(&t, Balance::Within, runs);
-        }
-        if (t.chemical_j > 0.0) == (a.1.chemical_j > 0.0) {
-            a = (x, t);
-        } else {
-            b = (x, t);
-        }
-    }
-    let w = a.1.chemical_j / (a.1.chemical_j - b.1.chemical_j);
-    let mut out = result(&a.1, Balance::Interpolated, runs);
-    out.fuel_j = a.1.fuel_j + w * (b.1.fuel_j - a.1.fuel_j);
-    out.residual_chemical_j = 0.0;
-    out
+    Some(super::balance::balance(run_at, &setup, setup.base_factor))
 }
 
 /// The hybrid figures of one cycle, in report units.

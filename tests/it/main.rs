@@ -3,6 +3,7 @@
 
 mod alloc;
 mod bad_inputs;
+mod balance;
 mod cli;
 mod common;
 mod conventional;

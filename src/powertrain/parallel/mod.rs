@@ -324,13 +324,24 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E
         })
     }
 
+    /// ECMS balances by s₀: once the SOC feedback has settled, one unit
+    /// more of s₀ holds the SOC 1/gain higher, i.e. retains E_pack/gain;
+    /// over the study's cycles a run gets about two thirds of the way there.
+    /// The thermostat balances by the start below the target: one unit of
+    /// SOC lower leaves E_pack less to deplete.
     fn hybrid(&self) -> Option<HybridSetup> {
         let s0 = self.control.equivalence_factor;
-        let (knob, knob_step) = match self.control.strategy {
-            Strategy::Ecms => (CsKnob::EquivalenceFactor, 0.25 * s0),
+        let pack_j = self.battery.nominal_energy_j();
+        let (knob, knob_step, knob_chemical_j) = match self.control.strategy {
+            Strategy::Ecms => (
+                CsKnob::EquivalenceFactor,
+                0.25 * s0,
+                pack_j / (1.5 * self.control.soc_gain),
+            ),
             Strategy::Thermostat => (
                 CsKnob::StartBelowTarget,
                 self.control.thermostat_band.max(0.01),
+                pack_j,
             ),
         };
         Some(HybridSetup {
@@ -339,6 +350,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E
             knob,
             base_factor: s0,
             knob_step,
+            knob_chemical_j,
         })
     }
 

@@ -34,7 +34,7 @@ struct Args {
 enum Command {
     /// Properties of the standard cycles and the EcoCAR 4-cycle sub-cycles.
     Cycles(cycles::CyclesArgs),
-    /// The glider's "at the wheels" energy table over the 4-cycle (MODEL.md §4).
+    /// The glider's "at the wheels" energy table over the 4-cycle (docs/model.md §4).
     Wheels(wheels::WheelsArgs),
     /// A vehicle's masses, performance, cycle energy and requirements.
     Simulate(simulate::SimulateArgs),
@@ -54,6 +54,19 @@ enum Command {
     Plot(plot::PlotArgs),
     /// One self-contained HTML page of a sweep's output folder.
     Report(report::ReportArgs),
+}
+
+/// The help of a `--cycle` option: `what`, the standard cycles it may
+/// name (the names of every [`pevsize::StandardCycle`]) and `default`.
+fn cycle_help(what: &str, default: &str) -> String {
+    let names: Vec<&str> = pevsize::StandardCycle::ALL
+        .iter()
+        .map(|c| c.name())
+        .collect();
+    format!(
+        "{what}: a standard cycle ({}) or a cycle CSV file{default}",
+        names.join(", ")
+    )
 }
 
 /// Runs the CLI and maps the outcome to an exit code.

@@ -19,9 +19,9 @@ use pevsize::Vehicle;
 pub struct SimulateArgs {
     /// Vehicle file (TOML).
     vehicle: PathBuf,
-    /// Simulate this cycle (standard name or CSV file) instead of the
-    /// vehicle's test procedure.
-    #[arg(long)]
+    #[arg(long, value_name = "NAME|FILE.csv", help = super::cycle_help(
+        "Simulate this cycle instead of the vehicle's test procedure", ""
+    ))]
     cycle: Option<String>,
     /// Run this test procedure (ecocar, epa_combined, wltp, nedc) instead of
     /// the vehicle file's `[procedure]`.
@@ -32,16 +32,11 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "OUT.csv")]
     trace: Option<PathBuf>,
     /// Charge-sustaining strategy of a hybrid; overrides `[hybrid] strategy`.
-    #[arg(long, value_parser = parse_strategy)]
+    #[arg(long, value_enum)]
     strategy: Option<Strategy>,
     /// Output format.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
-}
-
-fn parse_strategy(text: &str) -> Result<Strategy, String> {
-    text.parse()
-        .map_err(|_| format!("expected ecms or thermostat, got `{text}`"))
 }
 
 /// The preset `name` of a `--procedure` option.

@@ -7,7 +7,7 @@
 //! (`lhv_mj_per_kg`, default: the `[fuel]` table's). A key of the other
 //! model is an error. Both models belong to the reference geometry of
 //! `[engine.reference]` and scale with `displacement_l` by the rules of
-//! MODEL.md §5: stroke by the cube root of the displacement ratio, redline at
+//! docs/model.md §5: stroke by the cube root of the displacement ratio, redline at
 //! the reference's maximum mean piston speed, mass per litre — each unless
 //! given. Idle speed, launch speed and the accessory load are the vehicle's.
 
@@ -81,7 +81,7 @@ pub struct EngineSpec {
     pub lhv_mj_per_kg: Option<f64>,
 }
 
-/// The scaled engine's geometry in file units (MODEL.md §5).
+/// The scaled engine's geometry in file units (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Geometry {
     displacement_l: f64,
@@ -91,7 +91,7 @@ struct Geometry {
 }
 
 impl EngineSpec {
-    /// Builds the (possibly scaled) engine of this table (MODEL.md §5); a
+    /// Builds the (possibly scaled) engine of this table (docs/model.md §5); a
     /// map engine's files are read relative to `base_dir` and its fuel flow
     /// taken at `fuel_lhv_mj_per_kg` unless the table gives its own.
     pub fn build(&self, fuel_lhv_mj_per_kg: f64, base_dir: Option<&Path>) -> Result<EngineModel> {
@@ -202,14 +202,16 @@ impl EngineSpec {
         })
     }
 
-    /// Launch speed ω_launch for `engine`, rad/s (given, else peak-torque speed).
-    pub fn launch_speed_radps(&self, engine: &impl Engine) -> Result<f64> {
+    /// The launch speed ω_launch the table gives (`launch_rpm`), checked to
+    /// lie between `engine`'s idle and redline, rad/s; `None`: the
+    /// powertrain's default (the peak-torque speed).
+    pub fn given_launch_speed_radps(&self, engine: &impl Engine) -> Result<Option<f64>> {
         match self.launch_rpm {
-            None => Ok(engine.peaks().torque_speed_radps),
+            None => Ok(None),
             Some(rpm) => {
                 let w = rpm * RADPS_PER_RPM;
                 if w >= engine.idle_speed_radps() && w <= engine.max_speed_radps() {
-                    Ok(w)
+                    Ok(Some(w))
                 } else {
                     Err(Error::invalid(
                         "engine.launch_rpm",

@@ -1,4 +1,4 @@
-//! SOC balancing of the charge-sustaining run (MODEL.md §14).
+//! SOC balancing of the charge-sustaining run (docs/model.md §14).
 //!
 //! A CS run with the knob at x (ECMS: the base equivalence factor; a
 //! rule-based strategy: how far below the target the run starts) ends with

@@ -1,4 +1,4 @@
-//! The plug-in hybrid test procedure (MODEL.md §10, §14): per cycle, the
+//! The plug-in hybrid test procedure (docs/model.md §10, §14): per cycle, the
 //! charge-depleting (CD) run from the top of the SOC window until the
 //! charge-sustaining (CS) SOC is reached, the SOC-balanced CS run, and the
 //! SAE J2841 utility-factor weighting cycle by cycle (SAE J1711):
@@ -19,6 +19,7 @@ use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
 
 /// One CD pass (the last may end where the CS SOC is reached).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct CdPass {
     /// Distance, m.
     pub distance_m: f64,
@@ -30,6 +31,7 @@ pub struct CdPass {
 
 /// The charge-depleting run of one cycle.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct CdRun {
     /// The passes, in order.
     pub passes: Vec<CdPass>,
@@ -62,6 +64,7 @@ pub enum Balance {
 
 /// The SOC-balanced charge-sustaining result of one cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct CsRun {
     /// Balanced fuel energy, J.
     pub fuel_j: f64,
@@ -159,6 +162,7 @@ pub fn cs_run(
 
 /// The hybrid figures of one cycle, in report units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct HybridCycleReport {
     /// Charge-depleting range, km.
     pub cd_range_km: f64,
@@ -212,7 +216,7 @@ pub struct UfInputs {
 }
 
 impl HybridCycleReport {
-    /// Weights the CD passes and the balanced CS result (MODEL.md §10).
+    /// Weights the CD passes and the balanced CS result (docs/model.md §10).
     pub fn new(cd: &CdRun, cs: &CsRun, k: &UfInputs) -> Self {
         let cs_fuel_wh_per_km = wh_per_km(cs.fuel_j, cs.distance_m);
         let (mut fuel, mut dc, mut travelled_m) = (0.0, 0.0, 0.0);
@@ -259,7 +263,7 @@ impl HybridCycleReport {
     }
 }
 
-/// SAE J2841 fleet utility factor of a charge-depleting distance (MODEL.md §10).
+/// SAE J2841 fleet utility factor of a charge-depleting distance (docs/model.md §10).
 pub fn utility_factor(distance_km: f64) -> f64 {
     const C: [f64; 6] = [10.52, -7.282, -26.37, 79.08, -77.36, 26.07];
     const NORM_MI: f64 = 399.9;

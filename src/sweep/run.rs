@@ -1,9 +1,9 @@
 //! The grid solver: a shard of the grid evaluated in parallel (rayon on the
 //! current thread pool), each design through [`DesignProblem::evaluate`];
 //! per-thread tallies (counts, failures by reason, a running Pareto front)
-//! are folded and merged, so memory is bounded by the front, not the grid. Designs go in chunks of
-//! [`CHUNK_DESIGNS`] so that every design's row can be streamed in
-//! design_id order (`all.csv`) and a cancellation is seen promptly.
+//! are folded and merged, so memory is bounded by the front, not the grid.
+//! Designs go in chunks of 4096 so that every design's row can be streamed
+//! in design_id order (`all.csv`) and a cancellation is seen promptly.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -18,7 +18,7 @@ use super::{Shard, Sweep};
 use crate::error::{Error, Result};
 
 /// Designs per chunk between two streaming points.
-pub const CHUNK_DESIGNS: u64 = 4096;
+pub(crate) const CHUNK_DESIGNS: u64 = 4096;
 
 /// Watches a running sweep: progress and cancellation. Called from worker
 /// threads; the library never prints.
@@ -132,7 +132,7 @@ impl Sweep {
 
 /// Evaluates design `design_id` at parameter values `values`: its row,
 /// and why it failed (reason, message) if it did.
-pub fn evaluate_point<S: super::DesignSpace>(
+pub(crate) fn evaluate_point<S: super::DesignSpace>(
     problem: &DesignProblem<S>,
     design_id: u64,
     values: Vec<f64>,

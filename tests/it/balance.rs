@@ -1,4 +1,4 @@
-//! SOC balancing of the CS run (MODEL.md §14) against the method it
+//! SOC balancing of the CS run (docs/model.md §14) against the method it
 //! replaced (issue 11): stepping the knob out until two runs bracket zero
 //! net chemical energy, then regula falsi until both ends are within 1 % of
 //! their fuel energy, the fuel interpolated between them. That method is

@@ -1,4 +1,4 @@
-//! Integration tests: golden values from MODEL.md, invariants, and the CLI
+//! Integration tests: golden values from docs/model.md, invariants, and the CLI
 //! run on the shipped files.
 
 mod alloc;
@@ -12,14 +12,18 @@ mod edges;
 mod electric;
 mod files;
 mod fit;
+mod help;
 mod hybrid;
 mod kinematics_props;
+mod library;
 mod maps;
 mod merge;
 mod mutated_inputs;
 mod outputs;
 mod plots;
 mod procedures;
+mod readme;
+mod reference;
 mod report;
 mod seams;
 mod signals;

@@ -5,6 +5,8 @@
 #                                  configure and start munged, slurmctld and
 #                                  slurmd; wait until the node is idle
 #   ci/slurm-single-node.sh down   stop the daemons that `up` started
+#   ci/slurm-single-node.sh status exit 0 when a controller answers and the
+#                                  node is idle (whoever started it)
 #
 # Runs as root, without systemd: the daemons are started directly, their
 # PIDs recorded in the state folder ($PEVSIZE_SLURM_STATE, default
@@ -131,9 +133,13 @@ wait_idle() {
   fail "the node is not idle after ${WAIT_S} s (sinfo says '${state:-nothing}'; logs in $STATE)"
 }
 
+is_up() {
+  listening && [ "$(sinfo -h -N -o %t 2>/dev/null | head -1)" = idle ]
+}
+
 up() {
   mkdir -p "$STATE"
-  if listening && [ "$(sinfo -h -N -o %t 2>/dev/null | head -1)" = idle ]; then
+  if is_up; then
     say "already up"
     return 0
   fi
@@ -176,5 +182,6 @@ down() {
 case "${1:-}" in
   up) up ;;
   down) down ;;
-  *) echo "usage: $0 up|down" >&2; exit 2 ;;
+  status) is_up ;;
+  *) echo "usage: $0 up|down|status" >&2; exit 2 ;;
 esac

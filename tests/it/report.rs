@@ -1,7 +1,8 @@
 //! `pevsize report`: the page is self-contained (no script, no fetch), and
 //! headless Chromium renders it — the DOM holds the front table and the SVG,
 //! and its screenshot is not blank. Skipped, saying why, only where no
-//! Chromium is installed (`.ci/run` installs the Debian package).
+//! Chromium is installed — unless `PEVSIZE_BROWSER_TESTS=required`, which
+//! `.ci/run` sets once Chromium is there (it installs the Debian package).
 
 use std::path::Path;
 use std::process::Command;
@@ -103,6 +104,10 @@ fn the_report_is_one_self_contained_page() {
 #[test]
 fn chromium_renders_the_report_with_its_table_and_plot() {
     let Some(browser) = chromium() else {
+        assert!(
+            std::env::var("PEVSIZE_BROWSER_TESTS").as_deref() != Ok("required"),
+            "PEVSIZE_BROWSER_TESTS=required, but no chromium is installed"
+        );
         println!("skipped: no chromium installed (Debian package `chromium`; .ci/run installs it)");
         return;
     };

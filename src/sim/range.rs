@@ -82,3 +82,41 @@ pub fn range_m(
         Ending::Stopped | Ending::Bounded => distance_m,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cycle::StandardCycle;
+    use crate::kinematics::{Kinematics, Scheme};
+    use crate::vehicle::Vehicle;
+
+    fn udds505() -> CycleForces {
+        let cycle = StandardCycle::Udds505.cycle();
+        let glider = Vehicle::ecocar_glider().glider;
+        CycleForces::new(Kinematics::new(&cycle, Scheme::Midpoint).into(), &glider)
+    }
+
+    #[test]
+    fn the_pass_bound_is_twice_the_estimate_plus_two() {
+        // 0.85 of SOC at 0.05 a pass: 17 passes estimated.
+        assert_eq!(pass_bound(0.95, 0.10, 0.05, &udds505()).unwrap(), 36);
+    }
+
+    #[test]
+    fn a_pack_beyond_the_step_budget_is_an_error_naming_the_battery() {
+        let forces = udds505();
+        let steps = forces.kinematics().steps().len() as f64;
+        // The largest first drop whose bound exceeds the budget, and one
+        // just inside it.
+        let beyond = 2.0 * 0.85 / (MAX_DEPLETION_STEPS / steps) * 0.99;
+        let message = pass_bound(0.95, 0.10, beyond, &forces)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.starts_with("battery: the pack would take some "),
+            "{message}"
+        );
+        assert!(message.ends_with("passes of udds505 to deplete: too large for this vehicle"));
+        assert!(pass_bound(0.95, 0.10, beyond * 1.1, &forces).is_ok());
+    }
+}

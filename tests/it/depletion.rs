@@ -176,3 +176,62 @@ proptest! {
         prop_assert_eq!(first_difference(&variant("phev.toml", &pack)), None);
     }
 }
+
+/// A BEV range run ends at the step where the SOC reaches the window
+/// bottom (interpolated within that step), not later with cut torque: its
+/// last pass ends at the bottom, part-way through the cycle, at most its
+/// stopping step limited by the battery, with both methods.
+#[test]
+fn a_range_run_ends_where_the_soc_reaches_the_window_bottom() {
+    for file in ["bev.toml", "bev_6to1.toml"] {
+        let car = Vehicle::from_file(&vehicle(file)).unwrap();
+        let pt = car.powertrain.as_ref().unwrap();
+        let soc_min = pt.storage().unwrap().window.min;
+        let pass = Pass {
+            mass_kg: car.test_mass_kg(),
+            wheel_radius_m: car.glider.wheel_radius_m,
+            soc_start: pt.storage().unwrap().window.max,
+            engine_on: false,
+            stop: Stop::Range { soc_min },
+            control: Control::Default,
+        };
+        let sim = &car.simulation;
+        for cycle in car.procedure.prepare(sim.scheme, sim.dt_s).unwrap() {
+            let forces = CycleForces::new(cycle.kinematics.clone(), &car.glider);
+            let whole_m = forces.kinematics().distance_m();
+            for method in [Depletion::Exact, Depletion::Skip] {
+                let mut last = None;
+                let run = Depleting {
+                    pt,
+                    forces: &forces,
+                    pass,
+                    stop_soc: soc_min,
+                    method,
+                };
+                let ending = run
+                    .run(
+                        None,
+                        |_| true,
+                        |t| {
+                            last = Some(*t);
+                            ControlFlow::Continue(())
+                        },
+                    )
+                    .unwrap()
+                    .ending;
+                let last = last.unwrap();
+                let what = format!("{file} {} {method:?}", forces.kinematics().name());
+                assert_eq!(ending, pevsize::sim::depletion::Ending::Stopped, "{what}");
+                assert!(
+                    (last.soc_end - soc_min).abs() < 1e-9,
+                    "{what}: {}",
+                    last.soc_end
+                );
+                assert!(last.distance_m < whole_m, "{what}: a whole last pass");
+                // The old defect cut the motor torque at the window bottom and
+                // counted the steps' full distance: limited steps, misses.
+                assert!(last.battery_limited_steps <= 1, "{what}: {last:?}");
+            }
+        }
+    }
+}

@@ -135,8 +135,10 @@ fn load(args: &MapArgs) -> anyhow::Result<Vehicle> {
             }
         }
     }
-    Ok(config::vehicle_from_table(&config::file_stem(path), table)
-        .map_err(|e| e.in_file(path.display().to_string()))?)
+    let vehicle = config::vehicle_from_table(&config::file_stem(path), table)
+        .map_err(|e| e.in_file(path.display().to_string()))?;
+    super::warn(path, &vehicle.notes);
+    Ok(vehicle)
 }
 
 /// Builds the map and prints it or writes it to `--out`.

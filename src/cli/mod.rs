@@ -165,6 +165,14 @@ fn one_line(message: &str) -> String {
     line
 }
 
+/// Prints each of `warnings` about the vehicle file `file` on stderr, one
+/// line each.
+fn warn(file: &std::path::Path, warnings: &[String]) {
+    for warning in warnings {
+        eprintln!("pevsize: warning: {}: {warning}", file.display());
+    }
+}
+
 fn write_stdout(text: &str) -> anyhow::Result<()> {
     let mut out = io::stdout().lock();
     out.write_all(text.as_bytes())?;

@@ -82,9 +82,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<String> {
         };
         write_trace(&vehicle, &cycle, path)?;
     }
-    for warning in &report.warnings {
-        eprintln!("pevsize: warning: {warning}");
-    }
+    super::warn(&args.vehicle, &report.warnings);
     match args.format {
         Format::Json => json_text(&report),
         Format::Csv => csv_text(

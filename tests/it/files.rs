@@ -279,15 +279,21 @@ fn a_file_without_a_powertrain_kind_is_read_with_a_warning() {
         .unwrap()
         .replace("[powertrain]\nkind = \"conventional\"\n", "");
     write(dir.path(), "old.toml", &text);
-    let out = crate::common::pevsize(dir.path(), &["simulate", "old.toml", "--format", "json"]);
-    assert!(out.status.success());
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    assert!(
-        stderr.contains(
-            "warning: the file has no [powertrain] table: read as `kind = \"conventional\"`"
-        ),
-        "{stderr}"
-    );
+    for args in [
+        &["simulate", "old.toml", "--format", "json"][..],
+        &["map", "old.toml", "--out", "map.csv"],
+        &["sweep", "old.toml", "-o", "out"],
+    ] {
+        let out = crate::common::pevsize(dir.path(), args);
+        let stderr = String::from_utf8(out.stderr).unwrap();
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(
+                "warning: old.toml: the file has no [powertrain] table: read as `kind = \"conventional\"`"
+            ),
+            "{args:?}: {stderr}"
+        );
+    }
 }
 
 /// Issue 9 #5, #8, #9, #14: physics inputs a car cannot have are errors

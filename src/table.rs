@@ -25,7 +25,7 @@ pub struct Segment {
 /// same length, at least two points. Units are those of the caller's axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table1D {
-    x: Vec<f64>,
+    x: Axis,
     y: Vec<f64>,
 }
 
@@ -38,7 +38,7 @@ impl Table1D {
                 format!("has {} axis values but {} table values", x.len(), y.len()),
             ));
         }
-        check_axis(field, &x)?;
+        let x = Axis::new(field, x)?;
         if let Some(bad) = y.iter().find(|v| !v.is_finite()) {
             return Err(Error::invalid(
                 field,
@@ -59,7 +59,7 @@ impl Table1D {
     /// with one search.
     #[inline]
     pub fn segment(&self, x: f64) -> Segment {
-        segment_of(&self.x, x)
+        self.x.segment(x)
     }
 
     /// The value at a [`Segment`] of this table's axis (or of an identical one).
@@ -71,7 +71,7 @@ impl Table1D {
 
     /// The axis values, strictly increasing.
     pub fn x(&self) -> &[f64] {
-        &self.x
+        &self.x.values
     }
 
     /// The table values, aligned with [`Table1D::x`].
@@ -103,27 +103,77 @@ fn check_axis(field: &str, axis: &[f64]) -> Result<()> {
     Ok(())
 }
 
-/// Where `x` falls on a validated `axis`.
-#[inline]
-fn segment_of(axis: &[f64], x: f64) -> Segment {
-    let n = axis.len();
-    if x <= axis[0] {
-        return Segment {
-            lower: 0,
-            weight: 0.0,
-        };
+/// A validated axis (at least two finite, strictly increasing values) and,
+/// when its points are about evenly spaced, what finds a point's cell
+/// without a search.
+#[derive(Debug, Clone, PartialEq)]
+struct Axis {
+    values: Vec<f64>,
+    /// The first value and the number of steps per unit, for an axis whose
+    /// steps all lie within [`EVEN_SPACING`] of their mean: the cell found
+    /// by division is then at most a cell off, and corrected.
+    even: Option<(f64, f64)>,
+}
+
+/// Largest deviation of an axis step from the mean step, as a share of it,
+/// for the axis to be searched by division.
+const EVEN_SPACING: f64 = 0.1;
+
+impl Axis {
+    fn new(field: &str, values: Vec<f64>) -> Result<Self> {
+        check_axis(field, &values)?;
+        let n = values.len();
+        let mean_step = (values[n - 1] - values[0]) / (n - 1) as f64;
+        let even = values
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - mean_step).abs() <= EVEN_SPACING * mean_step)
+            .then(|| (values[0], 1.0 / mean_step));
+        Ok(Axis { values, even })
     }
-    if x >= axis[n - 1] {
-        return Segment {
-            lower: n - 2,
-            weight: 1.0,
-        };
+
+    /// Where `x` falls on the axis.
+    #[inline]
+    fn segment(&self, x: f64) -> Segment {
+        let axis = &self.values;
+        let n = axis.len();
+        if x <= axis[0] {
+            return Segment {
+                lower: 0,
+                weight: 0.0,
+            };
+        }
+        if x >= axis[n - 1] {
+            return Segment {
+                lower: n - 2,
+                weight: 1.0,
+            };
+        }
+        let i = self.upper(x);
+        let (x0, x1) = (axis[i - 1], axis[i]);
+        Segment {
+            lower: i - 1,
+            weight: (x - x0) / (x1 - x0),
+        }
     }
-    let i = axis.partition_point(|&xi| xi <= x).clamp(1, n - 1);
-    let (x0, x1) = (axis[i - 1], axis[i]);
-    Segment {
-        lower: i - 1,
-        weight: (x - x0) / (x1 - x0),
+
+    /// The first index whose value exceeds `x`, for `x` strictly inside
+    /// the axis: by division and at most a step or two of correction on an
+    /// even axis, by bisection otherwise (the same index either way).
+    #[inline]
+    fn upper(&self, x: f64) -> usize {
+        let axis = &self.values;
+        let n = axis.len();
+        let Some((first, steps_per_unit)) = self.even else {
+            return axis.partition_point(|&xi| xi <= x).clamp(1, n - 1);
+        };
+        let mut i = (((x - first) * steps_per_unit) as usize + 1).clamp(1, n - 1);
+        while i > 1 && axis[i - 1] > x {
+            i -= 1;
+        }
+        while i < n - 1 && axis[i] <= x {
+            i += 1;
+        }
+        i
     }
 }
 
@@ -132,8 +182,8 @@ fn segment_of(axis: &[f64], x: f64) -> Segment {
 /// (`z[i·ny + j]` at (x_i, y_j)). Units are those of the caller's axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table2D {
-    x: Vec<f64>,
-    y: Vec<f64>,
+    x: Axis,
+    y: Axis,
     z: Vec<f64>,
 }
 
@@ -146,17 +196,17 @@ impl Table2D {
         y: Vec<f64>,
         z: Vec<f64>,
     ) -> Result<Self> {
-        check_axis(x_field, &x)?;
-        check_axis(y_field, &y)?;
-        if z.len() != x.len() * y.len() {
+        let (x, y) = (Axis::new(x_field, x)?, Axis::new(y_field, y)?);
+        let (nx, ny) = (x.values.len(), y.values.len());
+        if z.len() != nx * ny {
             return Err(Error::invalid(
                 z_field,
                 format!(
                     "has {} values, the {} × {} grid needs {}",
                     z.len(),
-                    x.len(),
-                    y.len(),
-                    x.len() * y.len()
+                    nx,
+                    ny,
+                    nx * ny
                 ),
             ));
         }
@@ -173,13 +223,13 @@ impl Table2D {
     /// held at its axis' ends. A NaN coordinate gives NaN.
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        self.value_at(segment_of(&self.x, x), segment_of(&self.y, y))
+        self.value_at(self.x.segment(x), self.y.segment(y))
     }
 
     /// The value at segments of the two axes (to share an axis search).
     #[inline]
     pub fn value_at(&self, sx: Segment, sy: Segment) -> f64 {
-        let ny = self.y.len();
+        let ny = self.y.values.len();
         let at = |i: usize, j: usize| self.z[i * ny + j];
         let (i, j) = (sx.lower, sy.lower);
         let low = at(i, j) + (at(i, j + 1) - at(i, j)) * sy.weight;
@@ -190,23 +240,23 @@ impl Table2D {
     /// Where `x` falls on the first axis.
     #[inline]
     pub fn x_segment(&self, x: f64) -> Segment {
-        segment_of(&self.x, x)
+        self.x.segment(x)
     }
 
     /// Where `y` falls on the second axis.
     #[inline]
     pub fn y_segment(&self, y: f64) -> Segment {
-        segment_of(&self.y, y)
+        self.y.segment(y)
     }
 
     /// The first axis.
     pub fn x(&self) -> &[f64] {
-        &self.x
+        &self.x.values
     }
 
     /// The second axis.
     pub fn y(&self) -> &[f64] {
-        &self.y
+        &self.y.values
     }
 
     /// The values, row by row (x outer, y inner).
@@ -320,5 +370,45 @@ mod tests {
             vec![0.0, 1.0, f64::NAN, 0.0]
         )
         .contains("finite"));
+    }
+
+    /// The cell by bisection, as the axis search was before it learnt
+    /// division.
+    fn bisected(axis: &[f64], x: f64) -> usize {
+        axis.partition_point(|&xi| xi <= x).clamp(1, axis.len() - 1)
+    }
+
+    proptest::proptest! {
+        /// On even, nearly even and uneven axes, every position inside
+        /// finds the cell bisection finds.
+        #[test]
+        fn division_finds_the_cell_bisection_finds(
+            start in -1e3_f64..1e3,
+            step in 1e-3_f64..1e2,
+            jitter in proptest::collection::vec(-0.5_f64..0.5, 1..80),
+            jitter_share in proptest::sample::select(vec![0.0, 1e-12, 0.05, 0.2, 1.0]),
+            at in proptest::collection::vec(0.0_f64..1.0, 1..40),
+        ) {
+            let mut values = vec![start];
+            for j in &jitter {
+                let last = values[values.len() - 1];
+                values.push(last + step * (1.0 + jitter_share * j));
+            }
+            let axis = Axis::new("a", values.clone()).unwrap();
+            let (low, high) = (values[0], values[values.len() - 1]);
+            let mut positions: Vec<f64> = at.iter().map(|a| low + a * (high - low)).collect();
+            positions.extend(values[1..values.len() - 1].iter().copied());
+            for x in positions.into_iter().filter(|x| *x > low && *x < high) {
+                proptest::prop_assert_eq!(axis.upper(x), bisected(&values, x), "x = {}", x);
+            }
+        }
+    }
+
+    #[test]
+    fn an_even_axis_is_searched_by_division_and_an_uneven_one_by_bisection() {
+        let even = Axis::new("a", vec![500.0, 600.0, 700.0, 800.0]).unwrap();
+        assert_eq!(even.even, Some((500.0, 0.01)));
+        let uneven = Axis::new("a", vec![0.0, 1.0, 3.0]).unwrap();
+        assert_eq!(uneven.even, None);
     }
 }

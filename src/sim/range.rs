@@ -13,7 +13,7 @@ use crate::sim::depletion::{Depleting, Ending, RecordedPass};
 use crate::vehicle::Depletion;
 
 /// Most cycle steps a depletion (range or charge-depleting) run may take,
-/// over all its passes: 2·10⁷ steps (some 1.5 million km of 1 Hz driving).
+/// over all its passes: 2·10⁷ steps (at 1 Hz some 230 days of driving).
 pub const MAX_DEPLETION_STEPS: f64 = 2.0e7;
 
 /// The passes a depletion of `forces`' cycle from `soc_start` to

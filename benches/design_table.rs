@@ -1,7 +1,8 @@
 //! The design-point table: the cost of one design point of each shipped
 //! kind as a ratio to the glider's 4-cycle wheel analysis measured in the
 //! same run (the machine's speed drifts; ratios do not), beside its goal,
-//! and the cost per cycle step of the conventional, BEV and ECMS passes.
+//! and the cost per cycle step of the conventional (Willans and map
+//! engine), BEV and ECMS passes.
 //!
 //! `cargo bench --bench design_table` prints the table. Each time is the
 //! best of several rounds on one thread (the least disturbed by other load).
@@ -122,6 +123,12 @@ fn main() {
     for (label, file, goal, depletion) in [
         ("HR-V (hrv.toml)", "hrv.toml", 16.0, Depletion::Skip),
         (
+            "  map engine (hrv_map.toml)",
+            "hrv_map.toml",
+            16.0,
+            Depletion::Skip,
+        ),
+        (
             "BEV 6:1 with range",
             "bev_6to1.toml",
             105.0,
@@ -156,6 +163,11 @@ fn main() {
         "{:<28} {:>12.1}",
         "conventional (HR-V)",
         per_step_ns(&hrv, 0.0, Control::Default)
+    );
+    println!(
+        "{:<28} {:>12.1}",
+        "  map engine",
+        per_step_ns(&load("hrv_map.toml"), 0.0, Control::Default)
     );
     let bev = load("bev_6to1.toml");
     let soc_max = bev

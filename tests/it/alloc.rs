@@ -9,7 +9,7 @@ use pevsize::powertrain::control::Minimiser;
 use pevsize::powertrain::{AnyPowertrain, Control, Powertrain};
 
 use crate::common::{forces, pass, vehicle};
-use crate::maps::{sample_motor, MAP_MOTOR};
+use crate::maps::{map_engine_phev, sample_motor, MAP_MOTOR};
 
 struct Counting;
 
@@ -80,16 +80,7 @@ fn cycle_passes_allocate_nothing_with_willans_or_map_models() {
     // A hybrid with both machines as maps: the ECMS search without lines.
     let dir = tempfile::tempdir().unwrap();
     sample_motor(dir.path());
-    let maps = vehicle("maps");
-    let text = format!(
-        "extends = {:?}\n[engine]\nmodel = \"map\"\nfuel_map = {:?}\nfull_load = {:?}\n\
-         displacement_l = 1.595\nidle_rpm = 750.0\n[engine.reference]\ndisplacement_l = 1.799\n\
-         stroke_mm = 87.3\nredline_rpm = 6700.0\nmass_kg = 101.0\n{MAP_MOTOR}",
-        vehicle("phev.toml").to_str().unwrap(),
-        maps.join("r18a_fuel.csv").to_str().unwrap(),
-        maps.join("r18a_full_load.csv").to_str().unwrap(),
-    );
-    std::fs::write(dir.path().join("car.toml"), text).unwrap();
-    let car = pevsize::Vehicle::from_file(&dir.path().join("car.toml")).unwrap();
+    let path = map_engine_phev(dir.path(), MAP_MOTOR);
+    let car = pevsize::Vehicle::from_file(&path).unwrap();
     assert_eq!(pass_allocations(&car), 0, "map engine and map motor");
 }

@@ -247,6 +247,48 @@ fn maps_that_cannot_determine_the_coefficients_are_one_line_errors() {
     );
 }
 
+#[test]
+fn motor_maps_that_cannot_determine_the_coefficients_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let machine = ["--rotor-volume-m3", "0.005665", "--rotor-radius-m", "0.135"];
+    let mut one_speed = String::from("speed_rpm,torque_nm,efficiency\n");
+    for torque in (-300_i32..=300).step_by(25).filter(|t| *t != 0) {
+        let efficiency = 0.8 + f64::from(torque.abs()) / 3000.0;
+        one_speed.push_str(&format!("3000,{torque},{efficiency}\n"));
+    }
+    fs::write(dir.path().join("one_speed.csv"), one_speed).unwrap();
+    fs::write(
+        dir.path().join("tiny.csv"),
+        "speed_rpm,torque_nm,efficiency\n2000,50,0.9\n3000,80,0.91\n",
+    )
+    .unwrap();
+    for (file, extra, expected) in [
+        (
+            "one_speed.csv",
+            &[][..],
+            "one_speed.csv: fit: the data determine only",
+        ),
+        (
+            "tiny.csv",
+            &[],
+            "tiny.csv: fit: 2 usable points cannot determine the 10 unknowns",
+        ),
+        (
+            "tiny.csv",
+            &["--degrees", "9,9"],
+            "degrees above 8 are not supported",
+        ),
+    ] {
+        let args: Vec<&str> = ["fit", "motor", file]
+            .into_iter()
+            .chain(machine)
+            .chain(extra.iter().copied())
+            .collect();
+        let err = pevsize_error(dir.path(), &args);
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+}
+
 const ROAD_LOAD: [f64; 3] = [135.0, 1.8, 0.43];
 
 #[test]

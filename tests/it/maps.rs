@@ -132,6 +132,51 @@ fn a_map_motor_sampled_from_the_img_drives_the_bev_and_the_phev_like_it() {
     }
 }
 
+/// Writes `dir/phev_map.toml`: the shipped PHEV with its engine as the
+/// shipped R18A fuel map scaled to the PHEV's 1.595 L, plus `extra` TOML;
+/// returns its path.
+pub fn map_engine_phev(dir: &Path, extra: &str) -> std::path::PathBuf {
+    let maps = vehicle("maps");
+    let text = format!(
+        "extends = {:?}\n[engine]\nmodel = \"map\"\nfuel_map = {:?}\nfull_load = {:?}\n\
+         displacement_l = 1.595\nidle_rpm = 750.0\n[engine.reference]\ndisplacement_l = 1.799\n\
+         stroke_mm = 87.3\nredline_rpm = 6700.0\nmass_kg = 101.0\n{extra}",
+        vehicle("phev.toml").to_str().unwrap(),
+        maps.join("r18a_fuel.csv").to_str().unwrap(),
+        maps.join("r18a_full_load.csv").to_str().unwrap(),
+    );
+    let path = dir.join("phev_map.toml");
+    fs::write(&path, text).unwrap();
+    path
+}
+
+/// The hybrid controllers work unchanged on a map engine (ECMS searches
+/// without the Willans line): the PHEV with its engine as the R18A map
+/// gives the Willans PHEV's figures, under ECMS and the thermostat.
+#[test]
+fn a_phev_with_a_map_engine_is_the_willans_phev_under_both_strategies() {
+    let dir = tempfile::tempdir().unwrap();
+    for strategy in ["ecms", "thermostat"] {
+        let control = format!("[hybrid]\nstrategy = \"{strategy}\"\n");
+        let map =
+            report(&pevsize::Vehicle::from_file(&map_engine_phev(dir.path(), &control)).unwrap());
+        let willans = report(&variant("phev.toml", &control));
+        for name in [
+            "uf_total_wh_per_km",
+            "uf_fuel_wh_per_km",
+            "cs_fuel_wh_per_km",
+        ] {
+            let value = |r: &serde_json::Value| r["weighted"][name].as_f64().unwrap();
+            assert_rel(
+                &format!("{strategy} {name}"),
+                value(&map),
+                value(&willans),
+                0.002,
+            );
+        }
+    }
+}
+
 /// A car extending hrv_map.toml with `engine` overrides, in `dir`.
 fn map_car(dir: &Path, engine: &str) {
     let text = format!(

@@ -133,6 +133,47 @@ fn a_toy_engine_model_drives_the_conventional_powertrain() {
     );
 }
 
+/// Designs of the toy-engine car over the engine's efficiency.
+struct EfficiencySpace;
+
+impl DesignSpace for EfficiencySpace {
+    type Powertrain = Conventional<ConstantEfficiencyEngine>;
+
+    fn parameter_names(&self) -> Vec<String> {
+        vec!["efficiency".into()]
+    }
+
+    fn build(&self, x: &[f64]) -> Result<Vehicle<Self::Powertrain>> {
+        Ok(Vehicle::builder("toy engine", glider())
+            .powertrain(toy_conventional(x[0]))
+            .build())
+    }
+}
+
+#[test]
+fn a_design_problem_evaluates_the_toy_engine() {
+    let goals = Goals {
+        objectives: vec!["energy_wh_per_km".into()],
+        constraints: Some(Vec::new()),
+        max_trace_miss_pct: 5.0,
+    };
+    let base = EfficiencySpace.build(&[0.3]).unwrap();
+    let problem = DesignProblem::new(EfficiencySpace, &base, goals).unwrap();
+    let energy = |efficiency: f64| {
+        let evaluation = problem.evaluate(&[efficiency]);
+        assert!(evaluation.failure.is_none(), "{evaluation:?}");
+        evaluation.metrics[problem.objectives[0]].unwrap()
+    };
+    // The shaft work does not depend on a constant efficiency: the fuel
+    // energy goes as its inverse.
+    assert_rel(
+        "energy × efficiency",
+        energy(0.25) * 0.25,
+        energy(0.35) * 0.35,
+        1e-9,
+    );
+}
+
 /// A toy powertrain: a constant-force, constant-efficiency drive at the wheels.
 #[derive(Debug, Clone)]
 struct WheelDrive {

@@ -340,6 +340,40 @@ fn a_sweep_under_epa_combined_writes_the_procedures_columns() {
 }
 
 #[test]
+fn sweeps_under_wltp_and_nedc_write_their_phase_columns() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let file = sweep_file(dir, "plain.toml", "hrv.toml", SMALL_SWEEP);
+    for (preset, columns) in [
+        (
+            "wltp",
+            &["low", "medium", "high", "extra_high", "combined"][..],
+        ),
+        ("nedc", &["ece", "eudc", "combined"]),
+    ] {
+        run_ok(
+            dir,
+            &["sweep", file.to_str().unwrap(), "--procedure", preset],
+        );
+        let out = dir.join(format!("sweep-out/plain.{preset}"));
+        let front = read(out.join("front.csv"));
+        let header: Vec<&str> = front.lines().next().unwrap().split(',').collect();
+        for column in columns {
+            for name in [
+                format!("fuel_{column}_l_per_100km"),
+                format!("co2_{column}_g_per_km"),
+            ] {
+                assert!(
+                    header.contains(&name.as_str()),
+                    "{preset}: {name} in {header:?}"
+                );
+            }
+        }
+        assert_eq!(summary(&out)["procedure"], preset);
+    }
+}
+
+#[test]
 fn an_unknown_procedure_is_a_one_line_error() {
     let path = vehicle("hrv.toml");
     let file = path.to_str().unwrap();

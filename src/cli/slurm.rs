@@ -197,6 +197,15 @@ fn absolute(path: &Path) -> anyhow::Result<String> {
     }
 }
 
+/// The number of shards a sweep script at `path` runs (its `SHARDS=` line),
+/// if it is a readable script written by `pevsize slurm`.
+pub fn script_shards(path: &Path) -> Option<u64> {
+    let text = pevsize::config::read_text(path).ok()?;
+    text.lines()
+        .find_map(|line| line.strip_prefix("SHARDS="))
+        .and_then(|n| n.trim().parse().ok())
+}
+
 /// `word` quoted for a POSIX shell when it needs it.
 pub fn shell_word(word: &str) -> String {
     shlex::try_quote(word).map_or_else(|_| format!("{word:?}"), |q| q.into_owned())

@@ -423,8 +423,8 @@ fn some_of(names: &[String]) -> String {
 }
 
 /// The command that reruns the missing shards: `sbatch --array=… DIR/sweep.sbatch`
-/// when the shard folders are in one folder with that script, else the
-/// `pevsize sweep` form.
+/// when the shard folders are in one folder with that script and it was
+/// written for their number of shards, else the `pevsize sweep` form.
 fn rerun_hint(coverage: &Coverage, dirs: &[PathBuf]) -> String {
     let list = coverage.missing_list();
     let parents: Vec<Option<PathBuf>> = dirs
@@ -437,7 +437,8 @@ fn rerun_hint(coverage: &Coverage, dirs: &[PathBuf]) -> String {
         .collect();
     let script = match parents.first() {
         Some(Some(parent)) if parents.iter().all(|p| p.as_ref() == Some(parent)) => {
-            Some(parent.join(super::slurm::SWEEP_SCRIPT)).filter(|s| s.is_file())
+            Some(parent.join(super::slurm::SWEEP_SCRIPT))
+                .filter(|s| super::slurm::script_shards(s) == Some(coverage.count))
         }
         _ => None,
     };

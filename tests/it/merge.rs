@@ -167,6 +167,14 @@ fn an_unfinished_shard_is_named_with_the_line_that_reruns_it() {
         script.display()
     );
     assert!(err.contains(&line), "{err}");
+    // A script written for another number of shards would rerun the wrong
+    // ones: the pevsize form then.
+    run_ok(tmp.path(), &["slurm", &file, "--tasks", "3", "-o", "s"]);
+    let err = pevsize_error(tmp.path(), &["merge", SHARDS[0], SHARDS[1], "-o", "s"]);
+    assert!(
+        err.contains("rerun with `pevsize sweep VEHICLE.toml --shard K/2 -o DIR` for K in 1"),
+        "{err}"
+    );
     let err = pevsize_error(tmp.path(), &["merge", SHARDS[1], "-o", "s"]);
     assert!(err.contains("no finished shard"), "{err}");
     let err = pevsize_error(tmp.path(), &["merge", "s/shard-9-of-2", "-o", "s"]);

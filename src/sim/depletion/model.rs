@@ -2,7 +2,7 @@
 //! bin by bin, on the pieces of SOC where the battery's electrical state is
 //! linear.
 
-use super::record::{Bin, PassRecorder, BINS, RECORDED_BINS};
+use super::record::{Bin, PassRecorder, BINS};
 use crate::components::battery::{Battery, PackElectrical, SocWindow};
 use crate::powertrain::CycleTotals;
 use crate::units::C_PER_AH;
@@ -149,8 +149,9 @@ pub(super) struct PassModel<'a> {
     bins: [ModelBin; BINS],
     /// The recorded bins each of `bins` merges, as a range of `fine`.
     parts: [(usize, usize); BINS],
-    /// The recorded bins, for a bin that may cross a breakpoint.
-    fine: [ModelBin; RECORDED_BINS],
+    /// The recorded bins, for a bin that may cross a breakpoint (on the
+    /// heap: the model is returned by value).
+    fine: Box<[ModelBin]>,
     capacity_c: f64,
     window: SocWindow,
     stop_soc: f64,
@@ -174,7 +175,11 @@ impl<'a> PassModel<'a> {
             battery,
             bins: merged.map(|b| ModelBin::new(b, battery)),
             parts,
-            fine: recorder.bins.map(|b| ModelBin::new(b, battery)),
+            fine: recorder
+                .bins
+                .iter()
+                .map(|&b| ModelBin::new(b, battery))
+                .collect(),
             capacity_c: battery.capacity_ah() * C_PER_AH,
             window,
             stop_soc,

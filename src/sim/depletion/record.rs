@@ -161,7 +161,9 @@ impl Bin {
 /// allocation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassRecorder {
-    pub(super) bins: [Bin; RECORDED_BINS],
+    /// The [`RECORDED_BINS`] bins, on the heap: a recorder moves between
+    /// passes and models, and these are most of its size.
+    pub(super) bins: Box<[Bin]>,
     steps: usize,
     seen: usize,
     soc: f64,
@@ -171,7 +173,7 @@ impl PassRecorder {
     /// A recorder for a pass of `forces`' cycle from `soc_start`.
     pub fn new(forces: &CycleForces, soc_start: f64) -> Self {
         PassRecorder {
-            bins: [Bin::EMPTY; RECORDED_BINS],
+            bins: vec![Bin::EMPTY; RECORDED_BINS].into_boxed_slice(),
             steps: forces.kinematics().steps().len().max(1),
             seen: 0,
             soc: soc_start,

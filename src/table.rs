@@ -104,31 +104,67 @@ fn check_axis(field: &str, axis: &[f64]) -> Result<()> {
 }
 
 /// A validated axis (at least two finite, strictly increasing values) and,
-/// when its points are about evenly spaced, what finds a point's cell
-/// without a search.
+/// where its points are spread evenly enough, an index that finds a
+/// point's cell without a search.
 #[derive(Debug, Clone, PartialEq)]
 struct Axis {
     values: Vec<f64>,
-    /// The first value and the number of steps per unit, for an axis whose
-    /// steps all lie within [`EVEN_SPACING`] of their mean: the cell found
-    /// by division is then at most a cell off, and corrected.
-    even: Option<(f64, f64)>,
+    index: Option<BucketIndex>,
 }
 
-/// Largest deviation of an axis step from the mean step, as a share of it,
-/// for the axis to be searched by division.
-const EVEN_SPACING: f64 = 0.1;
+/// Equal buckets over an axis, each knowing the first point above its
+/// start: a position's bucket is found by division, and its cell a step or
+/// two from that point.
+#[derive(Debug, Clone, PartialEq)]
+struct BucketIndex {
+    first: f64,
+    buckets_per_unit: f64,
+    /// Per bucket, the first index whose value exceeds the bucket's start
+    /// (in 1..n−1).
+    upper: Vec<u32>,
+}
+
+/// Most axis points a bucket may hold for the index to be used (else the
+/// axis is searched by bisection).
+const MOST_POINTS_PER_BUCKET: usize = 2;
+/// Buckets tried per axis step: 2, 4 and 8 per step, the first that spreads
+/// the points thinly enough.
+const BUCKETS_PER_STEP: [usize; 3] = [2, 4, 8];
+/// Most buckets an index may have.
+const MAX_BUCKETS: usize = 1 << 20;
+
+impl BucketIndex {
+    /// The first index of [`BUCKETS_PER_STEP`] whose buckets hold at most
+    /// [`MOST_POINTS_PER_BUCKET`] points each, if any.
+    fn of(values: &[f64]) -> Option<Self> {
+        let n = values.len();
+        let (first, span) = (values[0], values[n - 1] - values[0]);
+        BUCKETS_PER_STEP.iter().find_map(|per_step| {
+            let buckets = (per_step * (n - 1)).min(MAX_BUCKETS);
+            let buckets_per_unit = buckets as f64 / span;
+            let upper: Vec<u32> = (0..buckets)
+                .map(|b| {
+                    let start = first + b as f64 / buckets_per_unit;
+                    values.partition_point(|&v| v <= start).clamp(1, n - 1) as u32
+                })
+                .collect();
+            let thin = upper
+                .windows(2)
+                .all(|w| (w[1] - w[0]) as usize <= MOST_POINTS_PER_BUCKET);
+            thin.then_some(BucketIndex {
+                first,
+                buckets_per_unit,
+                upper,
+            })
+        })
+    }
+}
 
 impl Axis {
     fn new(field: &str, values: Vec<f64>) -> Result<Self> {
         check_axis(field, &values)?;
-        let n = values.len();
-        let mean_step = (values[n - 1] - values[0]) / (n - 1) as f64;
-        let even = values
-            .windows(2)
-            .all(|w| ((w[1] - w[0]) - mean_step).abs() <= EVEN_SPACING * mean_step)
-            .then(|| (values[0], 1.0 / mean_step));
-        Ok(Axis { values, even })
+        let index = BucketIndex::of(&values);
+        Ok(Axis { values, index })
     }
 
     /// Where `x` falls on the axis.
@@ -157,16 +193,17 @@ impl Axis {
     }
 
     /// The first index whose value exceeds `x`, for `x` strictly inside
-    /// the axis: by division and at most a step or two of correction on an
-    /// even axis, by bisection otherwise (the same index either way).
+    /// the axis: from its bucket with a step or two of correction where the
+    /// axis has an index, by bisection otherwise (the same index either way).
     #[inline]
     fn upper(&self, x: f64) -> usize {
         let axis = &self.values;
         let n = axis.len();
-        let Some((first, steps_per_unit)) = self.even else {
+        let Some(index) = &self.index else {
             return axis.partition_point(|&xi| xi <= x).clamp(1, n - 1);
         };
-        let mut i = (((x - first) * steps_per_unit) as usize + 1).clamp(1, n - 1);
+        let bucket = ((x - index.first) * index.buckets_per_unit) as usize;
+        let mut i = index.upper[bucket.min(index.upper.len() - 1)] as usize;
         while i > 1 && axis[i - 1] > x {
             i -= 1;
         }
@@ -379,20 +416,22 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// On even, nearly even and uneven axes, every position inside
-        /// finds the cell bisection finds.
+        /// On even, nearly even, uneven and growing axes, every position
+        /// inside finds the cell bisection finds.
         #[test]
         fn division_finds_the_cell_bisection_finds(
             start in -1e3_f64..1e3,
             step in 1e-3_f64..1e2,
             jitter in proptest::collection::vec(-0.5_f64..0.5, 1..80),
             jitter_share in proptest::sample::select(vec![0.0, 1e-12, 0.05, 0.2, 1.0]),
+            growth in proptest::sample::select(vec![1.0_f64, 1.1, 2.0]),
             at in proptest::collection::vec(0.0_f64..1.0, 1..40),
         ) {
             let mut values = vec![start];
-            for j in &jitter {
+            for (k, j) in jitter.iter().enumerate() {
                 let last = values[values.len() - 1];
-                values.push(last + step * (1.0 + jitter_share * j));
+                let grown = step * growth.powi(k as i32 % 24);
+                values.push(last + grown * (1.0 + jitter_share * j));
             }
             let axis = Axis::new("a", values.clone()).unwrap();
             let (low, high) = (values[0], values[values.len() - 1]);
@@ -405,10 +444,14 @@ mod tests {
     }
 
     #[test]
-    fn an_even_axis_is_searched_by_division_and_an_uneven_one_by_bisection() {
+    fn a_spread_axis_gets_an_index_and_a_clustered_one_bisection() {
         let even = Axis::new("a", vec![500.0, 600.0, 700.0, 800.0]).unwrap();
-        assert_eq!(even.even, Some((500.0, 0.01)));
-        let uneven = Axis::new("a", vec![0.0, 1.0, 3.0]).unwrap();
-        assert_eq!(uneven.even, None);
+        assert_eq!(even.index.map(|i| i.upper), Some(vec![1, 1, 2, 2, 3, 3]));
+        let soc = [
+            0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0,
+        ];
+        assert!(Axis::new("soc", soc.to_vec()).unwrap().index.is_some());
+        let clustered = Axis::new("a", vec![0.0, 1.0, 2.0, 3.0, 1e6]).unwrap();
+        assert_eq!(clustered.index, None);
     }
 }

@@ -512,18 +512,14 @@ impl Battery for CellPack {
     }
 
     fn max_discharge_power_w(&self, soc: f64) -> f64 {
-        let (v_oc, r_ohm) = (
-            self.open_circuit_voltage_v(soc),
-            self.discharge_resistance_ohm(soc),
-        );
+        let state = self.electrical_state(soc);
+        let (v_oc, r_ohm) = (state.v_oc, state.r_discharge_ohm);
         power_at_current(v_oc, r_ohm, self.discharge_limit_a(v_oc, r_ohm))
     }
 
     fn max_charge_power_w(&self, soc: f64) -> f64 {
-        let (v_oc, r_ohm) = (
-            self.open_circuit_voltage_v(soc),
-            self.charge_resistance_ohm(soc),
-        );
+        let state = self.electrical_state(soc);
+        let (v_oc, r_ohm) = (state.v_oc, state.r_charge_ohm);
         -power_at_current(v_oc, r_ohm, -self.charge_limit_a(v_oc, r_ohm))
     }
 

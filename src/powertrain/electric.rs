@@ -15,8 +15,9 @@
 //! or builds errors per step.
 
 use super::{
-    run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepOutcome,
-    StepRecord, StepServer, Stop, Storage, TraceColumns, Traction, WheelDemand,
+    run_steps, AtFullLoad, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses,
+    StepOutcome, StepRecord, StepServer, Stop, Storage, TraceColumns, Traction, TractionVisitor,
+    WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::motor::{Motor, MotorAtSpeed, MotorModel, MotorVisitor};
@@ -303,9 +304,7 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     /// Motor envelope within the battery's discharge limit at the top of the
     /// window (after the accessory load), through the reduction.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        let available_w =
-            self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w;
-        self.force_within_power(speed_mps, r_w, available_w)
+        self.force_within_power(speed_mps, r_w, self.wot_battery_w())
     }
 
     /// Full load within what the usable window can supply over `duration_s`.
@@ -318,9 +317,39 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     fn speed_limit_mps(&self, r_w: f64) -> f64 {
         self.motor.max_speed_radps() * r_w / self.reduction.ratio(0)
     }
+
+    fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
+        visitor.visit(&AtFullLoad {
+            powertrain: self,
+            battery_w: self.wot_battery_w(),
+        })
+    }
+}
+
+/// The motor envelope within the battery power computed once.
+impl<M: Motor, B: Battery, T: Transmission> Traction for AtFullLoad<'_, Electric<M, B, T>> {
+    fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
+        self.powertrain
+            .force_within_power(speed_mps, r_w, self.battery_w)
+    }
+
+    fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
+        self.powertrain
+            .sustained_tractive_force_n(speed_mps, r_w, duration_s)
+    }
+
+    fn speed_limit_mps(&self, r_w: f64) -> f64 {
+        self.powertrain.speed_limit_mps(r_w)
+    }
 }
 
 impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
+    /// What the battery gives the motor at full load: its discharge limit at
+    /// the top of the window after the accessory load, W.
+    fn wot_battery_w(&self) -> f64 {
+        self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w
+    }
+
     /// Full-load tractive force with at most `electrical_w` for the motor, N.
     fn force_within_power(&self, speed_mps: f64, r_w: f64, electrical_w: f64) -> f64 {
         let speed = self.reduction.input_speed_radps(0, speed_mps, r_w);

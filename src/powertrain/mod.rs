@@ -65,6 +65,38 @@ pub trait Traction {
     ) -> Option<f64> {
         (gear == 0).then(|| self.max_tractive_force_n(speed_mps, wheel_radius_m))
     }
+
+    /// Hands `visitor` this powertrain as a wide-open-throttle test sees it:
+    /// what does not change with road speed over the test (a pack's
+    /// discharge limit at the top of its window) computed once, the same
+    /// forces to the last bit (default: the powertrain itself).
+    fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(self)
+    }
+}
+
+/// Receives a powertrain as a wide-open-throttle test sees it
+/// ([`Traction::visit_full_load`]).
+pub trait TractionVisitor {
+    /// What the visit returns.
+    type Output;
+
+    /// Called with the full-load view.
+    fn visit<T: Traction>(self, traction: &T) -> Self::Output;
+}
+
+/// A powertrain with a pack at full load: the battery power its motor gets
+/// over a whole test, W (the pack's discharge limit at the top of the window
+/// after the accessory load), computed once.
+#[derive(Debug, Clone, Copy)]
+pub struct AtFullLoad<'a, P> {
+    /// The powertrain.
+    pub powertrain: &'a P,
+    /// Battery power for the motor, W.
+    pub battery_w: f64,
 }
 
 /// A step's demand at the wheels.
@@ -578,6 +610,10 @@ impl Traction for AnyPowertrain {
         wheel_radius_m: f64,
     ) -> Option<f64> {
         dispatch!(self, pt => pt.max_tractive_force_in_gear_n(gear, speed_mps, wheel_radius_m))
+    }
+
+    fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
+        dispatch!(self, pt => pt.visit_full_load(visitor))
     }
 }
 

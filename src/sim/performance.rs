@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::components::RoadLoad;
-use crate::powertrain::Traction;
+use crate::powertrain::{Traction, TractionVisitor};
 use crate::units::{MPS_PER_KPH, MPS_PER_MPH};
 pub use crate::vehicle::PerformanceTest;
 
@@ -29,32 +29,58 @@ pub struct Performance {
     pub sustained_grade_gvwr_pct: Option<f64>,
 }
 
-/// Runs every performance test at test mass `mass_kg`.
+/// Runs every performance test at test mass `mass_kg`, on the powertrain's
+/// full-load view ([`Traction::visit_full_load`]).
 pub fn evaluate(
     traction: &impl Traction,
     road: &impl RoadLoad,
     mass_kg: f64,
     test: &PerformanceTest,
 ) -> Performance {
-    let r_w = road.wheel_radius_m();
-    let targets = [
-        60.0 * MPS_PER_MPH,
-        100.0 * MPS_PER_KPH,
-        50.0 * MPS_PER_MPH,
-        70.0 * MPS_PER_MPH,
-    ];
-    let times = acceleration_times(traction, road, mass_kg, test, targets);
-    let v = test.gradeability_speed_mps;
-    let sustained_v = test.grade_speed_mps;
-    let sustained_n =
-        traction.sustained_tractive_force_n(sustained_v, r_w, test.sustained_duration_s);
-    Performance {
-        accel_0_60_mph_s: times[0],
-        accel_0_100_kph_s: times[1],
-        passing_50_70_mph_s: times[3].zip(times[2]).map(|(t70, t50)| t70 - t50),
-        top_speed_kph: top_speed_mps(traction, road, mass_kg) / MPS_PER_KPH,
-        gradeability_60mph_pct: grade_pct(road, mass_kg, v, traction.max_tractive_force_n(v, r_w)),
-        sustained_grade_gvwr_pct: grade_pct(road, road.gvwr_kg(), sustained_v, sustained_n),
+    traction.visit_full_load(Tests {
+        road,
+        mass_kg,
+        test,
+    })
+}
+
+/// The performance tests of a vehicle on `road` at `mass_kg`.
+struct Tests<'a, R> {
+    road: &'a R,
+    mass_kg: f64,
+    test: &'a PerformanceTest,
+}
+
+impl<R: RoadLoad> TractionVisitor for Tests<'_, R> {
+    type Output = Performance;
+
+    fn visit<T: Traction>(self, traction: &T) -> Performance {
+        let Tests {
+            road,
+            mass_kg,
+            test,
+        } = self;
+        let r_w = road.wheel_radius_m();
+        let targets = [
+            60.0 * MPS_PER_MPH,
+            100.0 * MPS_PER_KPH,
+            50.0 * MPS_PER_MPH,
+            70.0 * MPS_PER_MPH,
+        ];
+        let times = acceleration_times(traction, road, mass_kg, test, targets);
+        let v = test.gradeability_speed_mps;
+        let sustained_v = test.grade_speed_mps;
+        let sustained_n =
+            traction.sustained_tractive_force_n(sustained_v, r_w, test.sustained_duration_s);
+        let grade_n = traction.max_tractive_force_n(v, r_w);
+        Performance {
+            accel_0_60_mph_s: times[0],
+            accel_0_100_kph_s: times[1],
+            passing_50_70_mph_s: times[3].zip(times[2]).map(|(t70, t50)| t70 - t50),
+            top_speed_kph: top_speed_mps(traction, road, mass_kg) / MPS_PER_KPH,
+            gradeability_60mph_pct: grade_pct(road, mass_kg, v, grade_n),
+            sustained_grade_gvwr_pct: grade_pct(road, road.gvwr_kg(), sustained_v, sustained_n),
+        }
     }
 }
 

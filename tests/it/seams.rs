@@ -332,3 +332,52 @@ fn a_design_whose_evaluation_panics_is_a_counted_failure() {
     assert!(!failed.feasible && failed.metrics.iter().all(Option::is_none));
     assert!(problem.evaluate(&[6000.0]).failure.is_none());
 }
+
+/// Forces a full-load view gives at road speeds 0 to 60 m/s: the best, the
+/// sustained and per gear (six gears at most).
+struct Forces {
+    wheel_radius_m: f64,
+}
+
+impl pevsize::powertrain::TractionVisitor for Forces {
+    type Output = Vec<Option<f64>>;
+
+    fn visit<T: Traction>(self, traction: &T) -> Vec<Option<f64>> {
+        let r_w = self.wheel_radius_m;
+        let mut forces = Vec::new();
+        for tenth in 0..=600 {
+            let v = f64::from(tenth) / 10.0;
+            forces.push(Some(traction.max_tractive_force_n(v, r_w)));
+            forces.push(Some(traction.sustained_tractive_force_n(v, r_w, 1200.0)));
+            forces.extend((0..6).map(|gear| traction.max_tractive_force_in_gear_n(gear, v, r_w)));
+        }
+        forces.push(Some(traction.speed_limit_mps(r_w)));
+        forces
+    }
+}
+
+/// The full-load view a wide-open-throttle test runs on computes the
+/// battery's part once and gives the powertrain's own forces to the bit.
+#[test]
+fn the_full_load_view_gives_the_powertrains_forces_to_the_bit() {
+    for file in ["hrv.toml", "bev.toml", "bev_6to1.toml", "phev.toml"] {
+        let car = Vehicle::from_file(&crate::common::vehicle(file)).unwrap();
+        let pt = car.powertrain.as_ref().unwrap();
+        let forces = Forces {
+            wheel_radius_m: car.glider.wheel_radius_m,
+        };
+        let own = pevsize::powertrain::TractionVisitor::visit(forces, pt);
+        let viewed = pt.visit_full_load(Forces {
+            wheel_radius_m: car.glider.wheel_radius_m,
+        });
+        assert!(own.iter().flatten().any(|f| *f > 0.0), "{file}");
+        assert_eq!(
+            own.iter().map(|f| f.map(f64::to_bits)).collect::<Vec<_>>(),
+            viewed
+                .iter()
+                .map(|f| f.map(f64::to_bits))
+                .collect::<Vec<_>>(),
+            "{file}"
+        );
+    }
+}

@@ -26,9 +26,9 @@ use super::control::{
 };
 use super::conventional::default_launch_speed_radps;
 use super::{
-    run_steps, Control, CsKnob, CycleTotals, ElectricalSettings, HybridSetup, Machine, Mode, Pass,
-    Powertrain, PowertrainMasses, StepLosses, StepOutcome, StepRecord, StepServer, Storage,
-    TraceColumns, Traction, WheelDemand,
+    run_steps, AtFullLoad, Control, CsKnob, CycleTotals, ElectricalSettings, HybridSetup, Machine,
+    Mode, Pass, Powertrain, PowertrainMasses, StepLosses, StepOutcome, StepRecord, StepServer,
+    Storage, TraceColumns, Traction, TractionVisitor, WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
@@ -520,5 +520,39 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
         (gear < self.gearbox.gear_count())
             .then(|| self.gear_force_n(gear, speed_mps, r_w, self.wot_battery_w()))
+    }
+
+    fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
+        visitor.visit(&AtFullLoad {
+            powertrain: self,
+            battery_w: self.wot_battery_w(),
+        })
+    }
+}
+
+/// Both machines at full load, the motor within the battery power computed
+/// once.
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction
+    for AtFullLoad<'_, Parallel<E, M, B, T>>
+{
+    fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
+        self.powertrain
+            .full_load_force_n(speed_mps, r_w, self.battery_w)
+    }
+
+    fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
+        self.powertrain
+            .sustained_tractive_force_n(speed_mps, r_w, duration_s)
+    }
+
+    fn speed_limit_mps(&self, r_w: f64) -> f64 {
+        self.powertrain.speed_limit_mps(r_w)
+    }
+
+    fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
+        (gear < self.powertrain.gearbox.gear_count()).then(|| {
+            self.powertrain
+                .gear_force_n(gear, speed_mps, r_w, self.battery_w)
+        })
     }
 }

@@ -173,6 +173,13 @@ fn warn(file: &std::path::Path, warnings: &[String]) {
     }
 }
 
+/// The vehicle of `file`, its load notes printed as warnings.
+fn load_vehicle(file: &std::path::Path) -> anyhow::Result<pevsize::Vehicle> {
+    let vehicle = pevsize::Vehicle::from_file(file)?;
+    warn(file, &vehicle.notes);
+    Ok(vehicle)
+}
+
 fn write_stdout(text: &str) -> anyhow::Result<()> {
     let mut out = io::stdout().lock();
     out.write_all(text.as_bytes())?;

@@ -151,10 +151,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<String> {
         super::simulate::preset(name)?;
     }
     let sweep = Sweep::from_file_under(&args.vehicle, args.procedure.as_deref())?;
-    // What loading the file noted holds for every design (design 0 shows it).
-    if let Ok(design) = sweep.design(0) {
-        super::warn(&args.vehicle, &design.notes);
-    }
+    super::warn(&args.vehicle, &sweep.notes);
     let shard = args.shard.map(ShardArg::resolve).transpose()?;
     let mut out = args
         .out

@@ -46,7 +46,7 @@ const ROWS: [Row; 8] = [
 /// Runs the analysis and renders it.
 pub fn run(args: &WheelsArgs) -> anyhow::Result<String> {
     let mut vehicle = match &args.vehicle {
-        Some(path) => Vehicle::from_file(path)?,
+        Some(path) => super::load_vehicle(path)?,
         None => Vehicle::ecocar_glider(),
     };
     if let Some(scheme) = args.scheme {

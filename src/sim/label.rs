@@ -152,17 +152,17 @@ pub fn report(
         .columns
         .iter()
         .map(|column| {
+            let source = |i: usize| cycles.get(i).map(|(_, c)| c);
             let (consumption, drivable) = match column.source {
                 LabelSource::Cycle(i) => (
-                    cycles.get(i).map(|(_, c)| of_cycle(c, charger_efficiency)),
-                    cycles.get(i).is_some_and(|(_, c)| c.followed()),
+                    source(i).map(|c| of_cycle(c, charger_efficiency)),
+                    source(i).is_some_and(CycleReport::followed),
                 ),
                 LabelSource::Phase { cycle, phase } => (
-                    cycles
-                        .get(cycle)
-                        .and_then(|(_, c)| c.phases.get(phase))
+                    source(cycle)
+                        .and_then(|c| c.phases.get(phase))
                         .map(|(_, p)| of_phase(p)),
-                    cycles.get(cycle).is_some_and(|(_, c)| c.followed()),
+                    source(cycle).is_some_and(CycleReport::followed),
                 ),
                 LabelSource::Weighted => (
                     weighted.map(of_weighted),

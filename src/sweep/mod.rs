@@ -100,6 +100,9 @@ pub struct Sweep {
     pub problem: DesignProblem<FileDesignSpace>,
     /// The design grid.
     pub grid: Grid,
+    /// What loading the base vehicle noted: warnings that hold for every
+    /// design (a kind read from the tables, …).
+    pub notes: Vec<String>,
     grid_hash: String,
 }
 
@@ -152,6 +155,7 @@ impl Sweep {
             name: base_vehicle.name,
             problem,
             grid,
+            notes: base_vehicle.notes,
             grid_hash: String::new(),
         };
         sweep.grid_hash = sweep.hash(&table)?;

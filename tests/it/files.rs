@@ -224,52 +224,50 @@ fn simulating_a_glider_without_powertrain_is_a_clear_error() {
 #[test]
 fn a_table_the_powertrain_does_not_use_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
-    let hrv = crate::common::vehicle("hrv.toml");
-    let text = format!(
-        "extends = {:?}\n[battery]\ncell = {:?}\nseries = 105\nparallel = 2\n",
-        hrv.display().to_string(),
-        crate::common::vehicle("cells/a123_amp20.toml")
-            .display()
-            .to_string()
-    );
-    write(dir.path(), "stray.toml", &text);
-    let err = pevsize_error(dir.path(), &["simulate", "stray.toml"]);
-    assert!(
-        err.contains(
-            "stray.toml: battery: a conventional powertrain does not use a [battery] table"
+    let extending = |base: &str, tables: &str| {
+        format!(
+            "extends = {:?}\n{tables}",
+            crate::common::vehicle(base).display().to_string()
+        )
+    };
+    let cases = [
+        (
+            "stray.toml",
+            extending(
+                "hrv.toml",
+                &format!(
+                    "[battery]\ncell = {:?}\nseries = 105\nparallel = 2\n",
+                    crate::common::vehicle("cells/a123_amp20.toml")
+                        .display()
+                        .to_string()
+                ),
+            ),
+            "stray.toml: battery: a conventional powertrain does not use a [battery] table",
         ),
-        "{err}"
-    );
-    let missing = format!(
-        "extends = {:?}\n[powertrain]\nkind = \"parallel\"\n",
-        hrv.display().to_string()
-    );
-    write(dir.path(), "missing.toml", &missing);
-    let err = pevsize_error(dir.path(), &["simulate", "missing.toml"]);
-    assert!(
-        err.contains("missing.toml: motor: a parallel powertrain needs a [motor] table"),
-        "{err}"
-    );
-    let electric = format!(
-        "extends = {:?}\n[powertrain]\nkind = \"electric\"\n",
-        crate::common::vehicle("phev.toml").display().to_string()
-    );
-    write(dir.path(), "electric.toml", &electric);
-    let err = pevsize_error(dir.path(), &["simulate", "electric.toml"]);
-    assert!(
-        err.contains("engine: an electric powertrain does not use an [engine] table"),
-        "{err}"
-    );
-    let checks = format!(
-        "extends = {:?}\n[requirements]\nchecks = [{{ metric = \"mpg\", min = 30 }}]\n",
-        crate::common::vehicle("bev.toml").display().to_string()
-    );
-    write(dir.path(), "checks.toml", &checks);
-    let err = pevsize_error(dir.path(), &["simulate", "checks.toml"]);
-    assert!(
-        err.contains("requirements.checks[0].metric: unknown metric `mpg`"),
-        "{err}"
-    );
+        (
+            "missing.toml",
+            extending("hrv.toml", "[powertrain]\nkind = \"parallel\"\n"),
+            "missing.toml: motor: a parallel powertrain needs a [motor] table",
+        ),
+        (
+            "electric.toml",
+            extending("phev.toml", "[powertrain]\nkind = \"electric\"\n"),
+            "engine: an electric powertrain does not use an [engine] table",
+        ),
+        (
+            "checks.toml",
+            extending(
+                "bev.toml",
+                "[requirements]\nchecks = [{ metric = \"mpg\", min = 30 }]\n",
+            ),
+            "requirements.checks[0].metric: unknown metric `mpg`",
+        ),
+    ];
+    for (file, text, expected) in cases {
+        write(dir.path(), file, &text);
+        let err = pevsize_error(dir.path(), &["simulate", file]);
+        assert!(err.contains(expected), "{err}");
+    }
 }
 
 #[test]

@@ -15,7 +15,6 @@ use plotters::prelude::*;
 use super::{axis_label, render, short_number, Marker, FONT};
 use pevsize::sim::map::efficiency_map;
 use pevsize::sim::trace::{trace, TraceRow};
-use pevsize::Vehicle;
 
 /// Arguments of `pevsize plot map`.
 #[derive(Debug, clap::Args)]
@@ -71,7 +70,7 @@ const PALETTE: [RGBColor; MAX_CONTOURS] = [
 
 /// Writes the map plot.
 pub fn run(args: &MapPlotArgs) -> anyhow::Result<String> {
-    let vehicle = Vehicle::from_file(&args.vehicle)?;
+    let vehicle = crate::cli::load_vehicle(&args.vehicle)?;
     let machine = crate::cli::map::select_machine(&vehicle, args.motor, &args.vehicle)?;
     let cycle = crate::cli::simulate::prepared_cycle(&vehicle, args.cycle.as_deref())?;
     let grid = MapGrid::new(machine.map.as_ref());

@@ -54,7 +54,7 @@ const PALETTE: [RGBColor; 8] = [
 
 /// Writes the diagram.
 pub fn run(args: &WotArgs) -> anyhow::Result<String> {
-    let vehicle = Vehicle::from_file(&args.vehicle)?;
+    let vehicle = crate::cli::load_vehicle(&args.vehicle)?;
     let Some(pt) = &vehicle.powertrain else {
         bail!("{}: a glider has no tractive force", args.vehicle.display());
     };

@@ -91,8 +91,8 @@ fn hybrid_of(pt: &impl Powertrain) -> Option<(HybridSetup, Storage)> {
 
 /// The CD run: passes of the cycle from the top of the window until the CS
 /// SOC is reached (empty for a powertrain that is no hybrid), passes
-/// skipped as `method` says (only all-electric passes without trace misses
-/// are alike).
+/// skipped as `method` says (only passes without trace misses, the engine
+/// off at their start and end, are alike).
 pub fn cd_run(
     pt: &impl Powertrain,
     forces: &CycleForces,

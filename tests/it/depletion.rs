@@ -115,34 +115,63 @@ fn depletion_runs(file: &str, method: Depletion) -> Vec<Run> {
 }
 
 /// The shipped BEV's range runs simulate only their first and last passes,
-/// and so do the PHEV's charge-depleting runs that stay electric (its US06
-/// runs blend in the engine and are simulated pass by pass).
+/// and so do the PHEV's charge-depleting runs, the US06 ones (which blend
+/// in the engine, starting it twice a pass) included.
 #[test]
 fn the_shipped_depletion_runs_simulate_only_their_first_and_last_passes() {
-    for (file, long_runs) in [("bev_6to1.toml", 4), ("phev.toml", 1)] {
+    for file in ["bev_6to1.toml", "phev.toml"] {
         let skip = depletion_runs(file, Depletion::Skip);
         let exact = depletion_runs(file, Depletion::Exact);
-        let mut skipping = 0;
         for (s, e) in skip.iter().zip(&exact) {
             assert_eq!((s.ending, s.passes), (e.ending, e.passes), "{file}");
             assert_eq!(e.simulated, e.passes, "{file}: exact simulates every pass");
-            if e.passes >= 10 && s.simulated == 2 {
-                skipping += 1;
-            }
+            assert!(s.passes >= 4 && s.simulated == 2, "{file}: {skip:?}");
         }
-        assert_eq!(skipping, long_runs, "{file}: {skip:?}");
     }
 }
 
-/// Overrides of a random pack: series and parallel cell counts, SOC window
-/// (its bottom in `soc_min`, its top in 0.8..0.98) and accessory load (W,
-/// below `accessory_max_w`).
+/// A random pack: series and parallel cell counts, SOC window and
+/// accessory load (W).
+#[derive(Debug, Clone, Copy)]
+struct Pack {
+    series: u32,
+    parallel: u32,
+    soc_min: f64,
+    soc_max: f64,
+    accessory_w: f64,
+}
+
+impl Pack {
+    /// The overrides of `base` with this pack, its window top lowered by
+    /// `lower` (SOC).
+    fn on(&self, base: &str, lower: f64) -> Vehicle {
+        let Pack {
+            series,
+            parallel,
+            soc_min,
+            soc_max,
+            accessory_w,
+        } = *self;
+        let top = soc_max - lower;
+        variant(
+            base,
+            &format!(
+                "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
+                 soc_min = {soc_min}\nsoc_max = {top}\n\
+                 [electrical]\naccessory_w = {accessory_w}\n"
+            ),
+        )
+    }
+}
+
+/// Random packs: the window bottom in `soc_min`, its top in 0.8..0.98, the
+/// accessory load below `accessory_max_w` (W).
 fn random_pack(
     series: std::ops::Range<u32>,
     parallel: std::ops::Range<u32>,
     soc_min: std::ops::Range<f64>,
     accessory_max_w: f64,
-) -> impl Strategy<Value = String> {
+) -> impl Strategy<Value = Pack> {
     (
         series,
         parallel,
@@ -150,13 +179,39 @@ fn random_pack(
         0.8f64..0.98,
         0.0..accessory_max_w,
     )
-        .prop_map(|(series, parallel, soc_min, soc_max, accessory_w)| {
-            format!(
-                "[battery]\nseries = {series}\nparallel = {parallel}\nmodules = 1\n\
-                 soc_min = {soc_min}\nsoc_max = {soc_max}\n\
-                 [electrical]\naccessory_w = {accessory_w}\n"
-            )
+        .prop_map(|(series, parallel, soc_min, soc_max, accessory_w)| Pack {
+            series,
+            parallel,
+            soc_min,
+            soc_max,
+            accessory_w,
         })
+}
+
+/// A change of the starting SOC far above the skipped passes' SOC error.
+const NUDGE_SOC: f64 = 1e-7;
+
+/// Whether the all-passes figures of `pack` on `base` stay within
+/// [`TOLERANCE`] when its window top is lowered by [`NUDGE_SOC`]. They do
+/// not where a range ends at a step the battery only just cannot serve: the
+/// range then moves by a whole pass when the SOC there moves by 10⁻⁹, and
+/// no method but the all-passes run itself agrees with it.
+fn conditioned(base: &str, pack: &Pack) -> bool {
+    let a = figures(&pack.on(base, 0.0), Depletion::Exact);
+    let b = figures(&pack.on(base, NUDGE_SOC), Depletion::Exact);
+    a.iter()
+        .zip(&b)
+        .all(|((_, x), (_, y))| (x - y).abs() <= TOLERANCE * x.abs().max(y.abs()) + 1e-12)
+}
+
+/// Checks `pack` on `base` with [`first_difference`], setting aside a pack
+/// whose all-passes result is not [`conditioned`].
+fn check_pack(base: &str, pack: &Pack) -> Result<(), TestCaseError> {
+    let Some(difference) = first_difference(&pack.on(base, 0.0)) else {
+        return Ok(());
+    };
+    prop_assume!(conditioned(base, pack), "ill-conditioned: {}", difference);
+    Err(TestCaseError::fail(difference))
 }
 
 proptest! {
@@ -166,14 +221,14 @@ proptest! {
     fn skipped_passes_equal_all_passes_on_random_bev_packs(
         pack in random_pack(60..140, 1..9, 0.05..0.3, 4000.0),
     ) {
-        prop_assert_eq!(first_difference(&variant("bev_6to1.toml", &pack)), None);
+        check_pack("bev_6to1.toml", &pack)?;
     }
 
     #[test]
     fn skipped_passes_equal_all_passes_on_random_phev_packs(
         pack in random_pack(80..130, 1..5, 0.05..0.25, 3000.0),
     ) {
-        prop_assert_eq!(first_difference(&variant("phev.toml", &pack)), None);
+        check_pack("phev.toml", &pack)?;
     }
 }
 
@@ -234,4 +289,28 @@ fn a_range_run_ends_where_the_soc_reaches_the_window_bottom() {
             }
         }
     }
+}
+
+/// A BEV pack whose US06 city range ends at a step the battery only just
+/// cannot serve: lowering the window top by 10⁻⁷ moves the all-passes range
+/// by a pass, and the random-pack tests would set it aside; the shipped
+/// pack is conditioned.
+#[test]
+fn a_range_ending_where_the_battery_only_just_fails_is_ill_conditioned() {
+    let pack = Pack {
+        series: 74,
+        parallel: 2,
+        soc_min: 0.05,
+        soc_max: 0.8,
+        accessory_w: 2852.6916559044826,
+    };
+    assert!(!conditioned("bev_6to1.toml", &pack));
+    let shipped = Pack {
+        series: 105,
+        parallel: 7,
+        soc_min: 0.1,
+        soc_max: 0.95,
+        accessory_w: 1200.0,
+    };
+    assert!(conditioned("bev_6to1.toml", &shipped));
 }

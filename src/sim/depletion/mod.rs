@@ -4,19 +4,23 @@
 //! start from. With [`Depletion::Skip`] most of them follow from the battery
 //! alone.
 //!
-//! A pass's battery demand, the terminal power P_k of every step, does not
-//! depend on the SOC while no engine runs and no battery limit is reached:
-//! the motor ignores the bus voltage, and charge-depleting control takes the
-//! electric point drawing the least power whatever the SOC. Such a pass is
-//! recorded once ([`PassRecorder`]); a later pass from another SOC is then
-//! followed in [`BINS`] bins of about equal SOC drop:
+//! A pass's battery demand, the terminal power P_k of every step, and its
+//! fuel do not depend on the SOC while no battery limit is reached: the
+//! motor ignores the bus voltage, and charge-depleting control takes the
+//! electric point drawing the least power whatever the SOC, or where the
+//! motor and pack cannot meet the demand the engine-assist point burning the
+//! least fuel. Such a pass — starting and ending with the engine off, so
+//! that the next starts as it did — is recorded once ([`PassRecorder`]); a
+//! later pass from another SOC is then followed in [`BINS`] bins of about
+//! equal SOC drop:
 //!
 //! * a step draws the chemical energy V_oc·I·Δt = P·c(κP)·Δt, κ = R/V_oc²,
-//!   c(x) = 2/(1 + √(1 − 4x)) = 1 + x + 2x² + 5x³ + 14x⁴ + 42x⁵ + …; a
-//!   bin's chemical energy is its terminal energy plus Σ_j C_j·κ^j·Σ
-//!   Δt·P^(j+1) over its discharge and its charge steps (moments recorded
-//!   once), κ at the bin's middle, plus a first-order term for where in the
-//!   bin the loss falls;
+//!   c(x) = 2/(1 + √(1 − 4x)) = 1 + Σ C_j·x^j (the Catalan numbers 1, 2, 5,
+//!   14, 42, …); a bin's chemical energy is its terminal energy plus the
+//!   first eight terms Σ_j C_j·κ^j·Σ Δt·P^(j+1) over its discharge and its
+//!   charge steps (moments recorded once), κ at the bin's middle, plus a
+//!   first-order term for where in the bin the loss falls; the terms left
+//!   out are bounded from the next moment and the pass's peak powers;
 //! * the SOC follows the open-circuit energy Q·∫V_oc dSOC, which the steps
 //!   lower by their chemical energy less ½·(dV_oc/dSOC)·Q·Σ ΔSOC² (a step's
 //!   voltage is the one at its start), inverted exactly on the pieces of SOC
@@ -24,8 +28,9 @@
 //!   bin that may cross a breakpoint is followed in its recorded bins.
 //!
 //! A pass is skipped only when it stays clear of the stop SOC, within the
-//! window, and every bin's peak powers stay [`HEADROOM`] inside the
-//! battery's electrical limits; from the first pass that does not, the
+//! window, every bin's peak powers stay [`HEADROOM`] inside the battery's
+//! electrical limits and the terms the series leaves out are bounded by
+//! [`SERIES_TAIL`] of its chemical energy; from the first pass that does not, the
 //! passes are simulated, and they decide the end. A model must reproduce
 //! the pass it was recorded from within [`SELF_CHECK`] of its SOC drop.
 //!
@@ -36,7 +41,7 @@ mod record;
 
 use std::ops::ControlFlow;
 
-pub use model::{HEADROOM, SELF_CHECK};
+pub use model::{HEADROOM, SELF_CHECK, SERIES_TAIL};
 pub use record::{PassRecorder, BINS, RECORDED_BINS};
 
 use crate::components::CycleForces;
@@ -96,8 +101,9 @@ impl<P: Powertrain> Depleting<'_, P> {
     /// Runs the passes, handing each pass's totals to `take` in order until
     /// it breaks, a pass stops or does not lower the SOC, or the passes reach
     /// [`pass_bound`] of the first. Passes are simulated, or with
-    /// [`Depletion::Skip`] predicted where a recorded pass is alike: no engine
-    /// on, no battery-limited step, and `alike` of its totals. `first`, when
+    /// [`Depletion::Skip`] predicted where a recorded pass is alike: the
+    /// engine off at its start and end, no battery-limited step, and `alike`
+    /// of its totals. `first`, when
     /// given, is the first pass already run.
     pub fn run(
         self,
@@ -137,7 +143,6 @@ impl<P: Powertrain> Depleting<'_, P> {
                     let t = run.totals;
                     let usable = !t.stopped
                         && !pass.engine_on
-                        && t.engine_starts == 0
                         && !t.engine_on_at_end
                         && t.battery_limited_steps == 0
                         && t.soc_end < pass.soc_start

@@ -12,6 +12,9 @@ pub const HEADROOM: f64 = 0.02;
 /// Largest disagreement between the model and the recorded pass it was
 /// built from, as a share of that pass's SOC drop.
 pub const SELF_CHECK: f64 = 1e-6;
+/// Largest bound on the loss the series leaves out over a pass, as a share
+/// of its chemical energy.
+pub const SERIES_TAIL: f64 = 1e-7;
 /// Share of a bin's SOC excursions added to them as a margin.
 const EXCURSION_MARGIN: f64 = 0.03;
 /// Bin drops below this (fraction of SOC) take the slopes of their piece.
@@ -133,14 +136,15 @@ impl ModelBin {
 }
 
 /// Where the model stands between bins: the SOC, the piece holding it, the
-/// electrical power limits there (discharge, charge; W) and the chemical
-/// energy so far (J).
+/// electrical power limits there (discharge, charge; W), the chemical
+/// energy so far (J) and the largest κ of discharge and charge met (1/W).
 #[derive(Debug, Clone, Copy)]
 struct Position {
     soc: f64,
     piece: Piece,
     limits_w: (f64, f64),
     chemical_j: f64,
+    kappa_max: [f64; 2],
 }
 
 /// Passes alike to a recorded one, followed on the battery alone.
@@ -152,6 +156,9 @@ pub(super) struct PassModel<'a> {
     /// The recorded bins, for a bin that may cross a breakpoint (on the
     /// heap: the model is returned by value).
     fine: Box<[ModelBin]>,
+    /// The whole pass as one bin (its moments and peaks bound the loss the
+    /// series leaves out).
+    whole: Bin,
     capacity_c: f64,
     window: SocWindow,
     stop_soc: f64,
@@ -180,6 +187,10 @@ impl<'a> PassModel<'a> {
                 .iter()
                 .map(|&b| ModelBin::new(b, battery))
                 .collect(),
+            whole: merged.iter().fold(Bin::EMPTY, |mut whole, bin| {
+                whole.append(bin);
+                whole
+            }),
             capacity_c: battery.capacity_ah() * C_PER_AH,
             window,
             stop_soc,
@@ -191,7 +202,8 @@ impl<'a> PassModel<'a> {
     }
 
     /// The pass from `soc_start`, or `None` when it may come near the stop
-    /// SOC or the battery's limits.
+    /// SOC or the battery's limits, or the loss series may leave out more
+    /// than [`SERIES_TAIL`] of its chemical energy.
     pub(super) fn predict(&self, soc_start: f64) -> Option<CycleTotals> {
         let piece = Piece::holding(self.battery, soc_start);
         let mut at = Position {
@@ -199,6 +211,7 @@ impl<'a> PassModel<'a> {
             limits_w: self.limits_w(&piece.state(soc_start)),
             piece,
             chemical_j: 0.0,
+            kappa_max: [0.0; 2],
         };
         for (bin, &(from, to)) in self.bins.iter().zip(&self.parts) {
             if self.within_piece(bin, &at) {
@@ -208,6 +221,12 @@ impl<'a> PassModel<'a> {
                     at = self.advance(part, &at)?;
                 }
             }
+        }
+        // κ over a bin lies between its ends (1 % margin).
+        let kappa_max = at.kappa_max.map(|k| 1.01 * k);
+        let bounded = self.whole.tail_bound_j(kappa_max) <= SERIES_TAIL * at.chemical_j.abs();
+        if !bounded {
+            return None;
         }
         Some(CycleTotals {
             soc_end: at.soc,
@@ -276,6 +295,10 @@ impl<'a> PassModel<'a> {
             piece: end_piece.or_holding(self.battery, soc),
             limits_w,
             chemical_j: at.chemical_j + bin_j,
+            kappa_max: [
+                at.kappa_max[0].max(k0[0]).max(k1[0]),
+                at.kappa_max[1].max(k0[1]).max(k1[1]),
+            ],
         })
     }
 

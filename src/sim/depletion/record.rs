@@ -10,6 +10,34 @@ use crate::powertrain::StepRecord;
 pub const RECORDED_BINS: usize = 64;
 /// Bins of about equal SOC drop a pass is followed in.
 pub const BINS: usize = 8;
+/// Terms of the loss series c(x) − 1 = Σ C_j·x^j used (j = 1 … TERMS).
+const TERMS: usize = 8;
+/// The Catalan numbers C_0 … C_12.
+const CATALAN_NUMBERS: [f64; 13] = [
+    1.0, 1.0, 2.0, 5.0, 14.0, 42.0, 132.0, 429.0, 1430.0, 4862.0, 16796.0, 58786.0, 208_012.0,
+];
+/// C_(TERMS+1), the first Catalan number left out.
+const NEXT_CATALAN: f64 = CATALAN_NUMBERS[TERMS + 1];
+/// Power moments recorded per side: Σ Δt·P^j for j = 2 … TERMS + 2 (the
+/// last bounds the terms left out).
+const MOMENTS: usize = TERMS + 1;
+
+/// Σ_j m_j·C_(j+1)·k^j over the first [`TERMS`] of `moments` (Horner).
+#[inline(always)]
+fn series(moments: &[f64; MOMENTS], k: f64) -> f64 {
+    let mut sum = 0.0;
+    for j in (0..TERMS).rev() {
+        sum = sum * k + CATALAN_NUMBERS[j + 1] * moments[j];
+    }
+    sum
+}
+
+/// Chemical over terminal power of a Rint battery, c(x) = 2/(1 + √(1 − 4x))
+/// at x = κP (x < ¼).
+#[inline]
+fn chemical_per_terminal(x: f64) -> f64 {
+    2.0 / (1.0 + (1.0 - 4.0 * x).sqrt())
+}
 
 /// What the battery saw in one bin of a recorded pass.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,9 +46,9 @@ pub(super) struct Bin {
     pub(super) steps: usize,
     /// Terminal energy Σ P·Δt, J.
     pub(super) terminal_j: f64,
-    /// Σ Δt·P², …, Σ Δt·P⁶ over the discharge (0) and the charge (1)
-    /// steps, W^j·s.
-    pub(super) moments: [[f64; 5]; 2],
+    /// Σ Δt·P², …, Σ Δt·P^(MOMENTS+1) over the discharge (0) and the
+    /// charge (1) steps, W^j·s.
+    pub(super) moments: [[f64; MOMENTS]; 2],
     /// Σ Δt·P²·u and Σ Δt·P³·u, u the SOC drop from the bin's start to the
     /// step's start (from its middle once centred).
     pub(super) offsets: [[f64; 2]; 2],
@@ -45,7 +73,7 @@ impl Bin {
     pub(super) const EMPTY: Bin = Bin {
         steps: 0,
         terminal_j: 0.0,
-        moments: [[0.0; 5]; 2],
+        moments: [[0.0; MOMENTS]; 2],
         offsets: [[0.0; 2]; 2],
         squares: [[0.0; 3]; 2],
         soc_start: 0.0,
@@ -66,12 +94,11 @@ impl Bin {
         let u = self.soc_start - soc;
         let side = usize::from(p < 0.0);
         let p2 = p * p * dt;
-        let moments = &mut self.moments[side];
-        moments[0] += p2;
-        moments[1] += p2 * p;
-        moments[2] += p2 * p * p;
-        moments[3] += p2 * p * p * p;
-        moments[4] += p2 * p * p * p * p;
+        let mut power = p2;
+        for m in &mut self.moments[side] {
+            *m += power;
+            power *= p;
+        }
         self.offsets[side][0] += p2 * u;
         self.offsets[side][1] += p2 * p * u;
         self.terminal_j += p * dt;
@@ -87,7 +114,7 @@ impl Bin {
     }
 
     /// Appends the bin that follows this one.
-    fn append(&mut self, next: &Bin) {
+    pub(super) fn append(&mut self, next: &Bin) {
         if next.steps == 0 {
             return;
         }
@@ -132,14 +159,43 @@ impl Bin {
     pub(super) fn loss_j(&self, kappa: [f64; 2], slope: [f64; 2], rho: f64) -> f64 {
         let mut loss_j = 0.0;
         for side in 0..2 {
-            let [m2, m3, m4, m5, m6] = self.moments[side];
             let [n2, n3] = self.offsets[side];
             let k = kappa[side];
-            loss_j += k * (m2 + k * (2.0 * m3 + k * (5.0 * m4 + k * (14.0 * m5 + 42.0 * k * m6))));
+            loss_j += k * series(&self.moments[side], k);
             // κ at a step is κ_mid − slope·ρ·u; d(loss)/dκ = Δt·(P² + 4κP³ + …).
             loss_j -= slope[side] * rho * (n2 + 4.0 * k * n3);
         }
         loss_j
+    }
+
+    /// A bound on the loss the series of [`Bin::loss_j`] leaves out at κ
+    /// up to `kappa` (1/W) on each side, J; +∞ where a step may come near
+    /// the battery's most power (κP ≥ ¼).
+    ///
+    /// Discharge (x = κP ≥ 0): the terms left out, (c − S)(x) with S the
+    /// series, over x^(n+1) (n = TERMS) grow with x, so at each step they
+    /// are at most their value at the peak x̂ scaled by (x/x̂)^(n+1): in all,
+    /// (c − S)(x̂)·Σ Δt·P^(n+2)/P̂^(n+1). Charge (x < 0): the series
+    /// alternates with falling terms, so the first left out bounds the rest:
+    /// C_(n+1)·κ^(n+1)·Σ Δt·|P|^(n+2).
+    pub(super) fn tail_bound_j(&self, kappa: [f64; 2]) -> f64 {
+        let beyond = self.moments[0][TERMS];
+        let x = kappa[0] * self.peak_discharge_w;
+        let discharge = if x <= 0.0 || beyond == 0.0 {
+            0.0
+        } else if x < 0.25 {
+            let left_out = chemical_per_terminal(x) - 1.0 - x * series(&[1.0; MOMENTS], x);
+            left_out.max(0.0) * beyond / self.peak_discharge_w.powi(TERMS as i32 + 1)
+        } else {
+            f64::INFINITY
+        };
+        let y = kappa[1] * self.peak_charge_w;
+        let charge = if y < 0.25 {
+            NEXT_CATALAN * kappa[1].powi(TERMS as i32 + 1) * self.moments[1][TERMS].abs()
+        } else {
+            f64::INFINITY
+        };
+        discharge + charge
     }
 
     /// Σ (V_oc·ΔSOC)²·Q² = Σ (P·Δt·c(κP))² at the bin-middle κ, J².
@@ -211,5 +267,41 @@ impl PassRecorder {
             }
         }
         (merged, parts)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bin of one-second steps at `powers_w` (W), and the loss they
+    /// draw at κ `kappa` (1/W), J: Σ P·(c(κP) − 1).
+    fn bin_and_loss(powers_w: &[f64], kappa: f64) -> (Bin, f64) {
+        let mut bin = Bin::EMPTY;
+        let mut loss_j = 0.0;
+        for (i, &p) in powers_w.iter().enumerate() {
+            bin.add(0.9 - 1e-4 * i as f64, 0.9 - 1e-4 * (i + 1) as f64, p, 1.0);
+            loss_j += p * (chemical_per_terminal(kappa * p) - 1.0);
+        }
+        (bin, loss_j)
+    }
+
+    #[test]
+    fn the_series_tail_bound_holds_and_is_near_the_loss_left_out() {
+        let powers_w = [80e3, 52e3, 20e3, 1.2e3, -35e3, -8e3, 65e3];
+        // κP at the discharge peak from 0.01 to 0.22.
+        for x in [0.01, 0.05, 0.1, 0.15, 0.2, 0.22] {
+            let kappa = x / 80e3;
+            let (bin, loss_j) = bin_and_loss(&powers_w, kappa);
+            let left_out_j = (loss_j - bin.loss_j([kappa; 2], [0.0; 2], 0.0)).abs();
+            let bound_j = bin.tail_bound_j([kappa; 2]);
+            assert!(left_out_j <= bound_j, "x {x}: {left_out_j} > {bound_j}");
+            assert!(
+                bound_j <= 4.0 * left_out_j + 1e-9 * loss_j,
+                "x {x}: {bound_j} ≫ {left_out_j}"
+            );
+        }
+        let (bin, _) = bin_and_loss(&powers_w, 0.25 / 80e3);
+        assert_eq!(bin.tail_bound_j([0.25 / 80e3; 2]), f64::INFINITY);
     }
 }

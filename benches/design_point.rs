@@ -35,6 +35,7 @@ fn pass(vehicle: &Vehicle, soc_start: f64, control: Control) -> Pass {
         engine_on: false,
         stop: Stop::Never,
         control,
+        first_step: 0,
     }
 }
 

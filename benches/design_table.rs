@@ -82,6 +82,7 @@ fn per_step_ns(vehicle: &Vehicle, soc_start: f64, control: Control) -> f64 {
         engine_on: false,
         stop: Stop::Never,
         control,
+        first_step: 0,
     };
     let t = best_time_s(|| {
         forces

@@ -178,11 +178,23 @@ impl CycleForces {
     /// the start of every powertrain's cycle loop.
     #[inline]
     pub fn steps_at(&self, mass_kg: f64) -> impl Iterator<Item = (&Step, StepKind, f64)> + '_ {
+        self.steps_from(mass_kg, 0)
+    }
+
+    /// [`CycleForces::steps_at`] from step index `first` on (none past the
+    /// end).
+    #[inline]
+    pub fn steps_from(
+        &self,
+        mass_kg: f64,
+        first: usize,
+    ) -> impl Iterator<Item = (&Step, StepKind, f64)> + '_ {
         let scheme = self.kinematics.scheme();
-        self.kinematics
-            .steps()
+        let steps = self.kinematics.steps();
+        let first = first.min(steps.len()).min(self.terms.len());
+        steps[first..]
             .iter()
-            .zip(self.terms.iter())
+            .zip(self.terms[first..].iter())
             .map(move |(step, terms)| {
                 let force_n = terms.force_n(mass_kg);
                 (

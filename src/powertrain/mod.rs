@@ -277,6 +277,9 @@ pub struct Pass {
     pub stop: Stop,
     /// The energy management.
     pub control: Control,
+    /// Index of the cycle step the pass starts at (0: the whole cycle; a
+    /// later one finishes a pass followed that far by other means).
+    pub first_step: usize,
 }
 
 /// Steps at which the powertrain could not follow the trace.
@@ -366,6 +369,65 @@ impl CycleTotals {
     /// Fuel energy in the engine's losses: fuel − shaft work, J.
     pub fn engine_loss_j(&self) -> f64 {
         self.fuel_j - self.shaft_j
+    }
+
+    /// The sums of this part of a pass followed by `later`, the rest of it:
+    /// sums added, the state at the end (SOC, stop, engine) `later`'s.
+    pub fn then(&self, later: &CycleTotals) -> CycleTotals {
+        let CycleTotals {
+            distance_m,
+            fuel_j,
+            shaft_j,
+            chemical_j,
+            terminal_j,
+            wheel_j,
+            demand_j,
+            friction_j,
+            driveline_loss_j,
+            slip_j,
+            motor_loss_j,
+            motor_electrical_j,
+            battery_loss_j,
+            accessory_j,
+            soc_end,
+            engine_starts,
+            electric_until_m,
+            misses,
+            over_speed_steps,
+            battery_limited_steps,
+            gear_time_s,
+            stopped,
+            engine_on_at_end,
+        } = *later;
+        let mut sum = *self;
+        sum.electric_until_m = self
+            .electric_until_m
+            .or(electric_until_m.map(|d| self.distance_m + d));
+        sum.distance_m += distance_m;
+        sum.fuel_j += fuel_j;
+        sum.shaft_j += shaft_j;
+        sum.chemical_j += chemical_j;
+        sum.terminal_j += terminal_j;
+        sum.wheel_j += wheel_j;
+        sum.demand_j += demand_j;
+        sum.friction_j += friction_j;
+        sum.driveline_loss_j += driveline_loss_j;
+        sum.slip_j += slip_j;
+        sum.motor_loss_j += motor_loss_j;
+        sum.motor_electrical_j += motor_electrical_j;
+        sum.battery_loss_j += battery_loss_j;
+        sum.accessory_j += accessory_j;
+        sum.engine_starts += engine_starts;
+        sum.misses.merge(&misses);
+        sum.over_speed_steps += over_speed_steps;
+        sum.battery_limited_steps += battery_limited_steps;
+        for (time, later) in sum.gear_time_s.iter_mut().zip(gear_time_s) {
+            *time += later;
+        }
+        sum.soc_end = soc_end;
+        sum.stopped = stopped;
+        sum.engine_on_at_end = engine_on_at_end;
+        sum
     }
 }
 

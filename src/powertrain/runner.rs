@@ -1,8 +1,9 @@
 //! The one cycle runner: every powertrain's pass goes through [`run_steps`].
 //!
-//! Per step: the wheel force at test mass, the step's kind, the powertrain's
-//! [`StepServer`] serving it from the SOC at the step's start, the stop rule
-//! of the pass, and the sums of [`CycleTotals`]. A charge-depleting pass
+//! Per step (from the pass's first step): the wheel force at test mass, the
+//! step's kind, the powertrain's [`StepServer`] serving it from the SOC at
+//! the step's start, the stop rule of the pass, and the sums of
+//! [`CycleTotals`]. A charge-depleting pass
 //! stops where the SOC reaches its stop value, interpolated within the step;
 //! a range pass stops at the first step the battery cannot deliver, counted
 //! by its delivered share. Nothing here allocates.
@@ -22,6 +23,8 @@ pub struct StepRecord<'a> {
     pub force_n: f64,
     /// How it was served.
     pub outcome: &'a StepOutcome,
+    /// The pass's sums with this step.
+    pub totals: &'a CycleTotals,
 }
 
 /// Runs `server` over `forces` as `pass` says, calling `observe` on every
@@ -38,7 +41,7 @@ pub fn run_steps(
         ..CycleTotals::default()
     };
     let mut engine_was_on = pass.engine_on;
-    for (step, kind, force_n) in forces.steps_at(pass.mass_kg) {
+    for (step, kind, force_n) in forces.steps_from(pass.mass_kg, pass.first_step) {
         let demand = WheelDemand {
             force_n,
             speed_mps: step.speed_mps,
@@ -48,25 +51,53 @@ pub fn run_steps(
         let outcome = server.serve(step, kind, &demand, soc_before);
         let share = stop_share(&pass.stop, soc_before, &outcome);
         let started = outcome.engine_on && !engine_was_on;
-        let record = StepRecord {
+        let served = Served {
             step,
             kind,
             force_n,
             outcome: &outcome,
         };
-        totals.add(&record, share.unwrap_or(1.0), started, start_fuel_j);
+        totals.add(&served, share.unwrap_or(1.0), started, start_fuel_j);
         engine_was_on = outcome.engine_on;
-        observe(&record);
         if share.is_some() {
             if let Stop::AtSoc(stop) | Stop::Range { soc_min: stop } = pass.stop {
                 totals.soc_end = stop.min(soc_before).max(totals.soc_end);
             }
             totals.stopped = true;
+        }
+        observe(&StepRecord {
+            step,
+            kind,
+            force_n,
+            outcome: &outcome,
+            totals: &totals,
+        });
+        if totals.stopped {
             break;
         }
     }
     totals.engine_on_at_end = engine_was_on;
     totals
+}
+
+/// One served step, as the sums take it.
+pub(crate) struct Served<'a> {
+    step: &'a Step,
+    kind: StepKind,
+    force_n: f64,
+    outcome: &'a StepOutcome,
+}
+
+impl<'a> StepRecord<'a> {
+    /// The step as the sums take it.
+    pub(crate) fn served(&self) -> Served<'a> {
+        Served {
+            step: self.step,
+            kind: self.kind,
+            force_n: self.force_n,
+            outcome: self.outcome,
+        }
+    }
 }
 
 /// The share of the step run before the pass stops, or `None` when it goes on.
@@ -104,7 +135,7 @@ impl CycleTotals {
     #[inline]
     pub(crate) fn add(
         &mut self,
-        record: &StepRecord<'_>,
+        record: &Served<'_>,
         share: f64,
         started: bool,
         start_fuel_j: f64,

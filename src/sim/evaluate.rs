@@ -306,6 +306,7 @@ pub fn default_pass<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P) -> Pass {
         engine_on: false,
         stop: Stop::Never,
         control: Control::Default,
+        first_step: 0,
     }
 }
 

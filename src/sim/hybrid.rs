@@ -111,6 +111,7 @@ pub fn cd_run(
         engine_on: false,
         stop: Stop::AtSoc(setup.cs_soc_target),
         control: Control::ChargeDepleting,
+        first_step: 0,
     };
     let mut first_start = None;
     let take = |t: &CycleTotals| {
@@ -165,6 +166,7 @@ pub fn cs_run(
             engine_on: false,
             stop: Stop::Never,
             control,
+            first_step: 0,
         };
         pt.run_pass(forces, &pass, |_| {})
     };

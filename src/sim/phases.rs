@@ -84,7 +84,7 @@ impl<'a> PhaseSplit<'a> {
             return;
         };
         self.steps += 1;
-        self.current.add(record, 1.0, false, 0.0);
+        self.current.add(&record.served(), 1.0, false, 0.0);
         if self.steps == phase.end_step {
             self.done.push(std::mem::take(&mut self.current));
         }
@@ -171,6 +171,7 @@ mod tests {
                 kind: StepKind::Propulsion,
                 force_n: 0.0,
                 outcome: &outcome,
+                totals: &CycleTotals::default(),
             });
         }
     }

@@ -142,6 +142,7 @@ pub fn pass(
         engine_on: false,
         stop: pevsize::powertrain::Stop::Never,
         control,
+        first_step: 0,
     }
 }
 

@@ -94,6 +94,7 @@ fn depletion_runs(file: &str, method: Depletion) -> Vec<Run> {
         engine_on: false,
         stop,
         control,
+        first_step: 0,
     };
     let sim = &car.simulation;
     let cycles = car.procedure.prepare(sim.scheme, sim.dt_s).unwrap();
@@ -249,6 +250,7 @@ fn a_range_run_ends_where_the_soc_reaches_the_window_bottom() {
             engine_on: false,
             stop: Stop::Range { soc_min },
             control: Control::Default,
+            first_step: 0,
         };
         let sim = &car.simulation;
         for cycle in car.procedure.prepare(sim.scheme, sim.dt_s).unwrap() {
@@ -313,4 +315,90 @@ fn a_range_ending_where_the_battery_only_just_fails_is_ill_conditioned() {
         accessory_w: 1200.0,
     };
     assert!(conditioned("bev_6to1.toml", &shipped));
+}
+
+/// A pass split at any step — its sums up to there, then the rest run from
+/// that step with the SOC and engine state there — sums as the whole pass
+/// (what a pass the model follows part-way relies on).
+#[test]
+fn a_pass_split_at_a_step_sums_as_the_whole_pass() {
+    for file in ["bev_6to1.toml", "phev.toml"] {
+        let car = Vehicle::from_file(&vehicle(file)).unwrap();
+        let pt = car.powertrain.as_ref().unwrap();
+        let control = match pt.hybrid() {
+            Some(_) => Control::ChargeDepleting,
+            None => Control::Default,
+        };
+        let sim = &car.simulation;
+        for cycle in car.procedure.prepare(sim.scheme, sim.dt_s).unwrap() {
+            let forces = CycleForces::new(cycle.kinematics.clone(), &car.glider);
+            let pass = Pass {
+                mass_kg: car.test_mass_kg(),
+                wheel_radius_m: car.glider.wheel_radius_m,
+                soc_start: 0.8,
+                engine_on: false,
+                stop: Stop::Never,
+                control,
+                first_step: 0,
+            };
+            let steps = forces.kinematics().steps().len();
+            for split in [1, steps / 3, steps / 2, steps - 1] {
+                let mut before = None;
+                let mut seen = 0;
+                let whole = pt.run_pass(&forces, &pass, |r| {
+                    seen += 1;
+                    if seen == split {
+                        let mut t = *r.totals;
+                        t.engine_on_at_end = r.outcome.engine_on;
+                        before = Some(t);
+                    }
+                });
+                let before = before.unwrap();
+                let rest = Pass {
+                    soc_start: before.soc_end,
+                    engine_on: before.engine_on_at_end,
+                    first_step: split,
+                    ..pass
+                };
+                let joined = before.then(&pt.run_pass(&forces, &rest, |_| {}));
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-9;
+                let what = format!("{file} {} split at {split}", cycle.kinematics.name());
+                for (a, b) in [
+                    (whole.distance_m, joined.distance_m),
+                    (whole.fuel_j, joined.fuel_j),
+                    (whole.chemical_j, joined.chemical_j),
+                    (whole.terminal_j, joined.terminal_j),
+                    (whole.wheel_j, joined.wheel_j),
+                    (whole.demand_j, joined.demand_j),
+                    (whole.friction_j, joined.friction_j),
+                    (whole.motor_loss_j, joined.motor_loss_j),
+                    (whole.battery_loss_j, joined.battery_loss_j),
+                    (whole.soc_end, joined.soc_end),
+                ] {
+                    assert!(close(a, b), "{what}: {a} vs {b}");
+                }
+                assert_eq!(
+                    (
+                        whole.engine_starts,
+                        whole.misses.steps,
+                        whole.engine_on_at_end
+                    ),
+                    (
+                        joined.engine_starts,
+                        joined.misses.steps,
+                        joined.engine_on_at_end
+                    ),
+                    "{what}"
+                );
+                assert_eq!(
+                    whole.electric_until_m.is_some(),
+                    joined.electric_until_m.is_some(),
+                    "{what}"
+                );
+                if let (Some(a), Some(b)) = (whole.electric_until_m, joined.electric_until_m) {
+                    assert!(close(a, b), "{what}: electric until {a} vs {b}");
+                }
+            }
+        }
+    }
 }

@@ -97,6 +97,7 @@ fn pass_of<P: Powertrain>(car: &Vehicle<P>) -> Pass {
         engine_on: false,
         stop: Stop::Never,
         control: Control::Default,
+        first_step: 0,
     }
 }
 

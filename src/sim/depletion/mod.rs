@@ -30,9 +30,12 @@
 //! A pass is skipped only when it stays clear of the stop SOC, within the
 //! window, every bin's peak powers stay [`HEADROOM`] inside the battery's
 //! electrical limits and the terms the series leaves out are bounded by
-//! [`SERIES_TAIL`] of its chemical energy; from the first pass that does not, the
-//! passes are simulated, and they decide the end. A model must reproduce
-//! the pass it was recorded from within [`SELF_CHECK`] of its SOC drop.
+//! [`SERIES_TAIL`] of its chemical energy. The first pass that does not is
+//! followed as far as its bins do, and simulated on from the start of the
+//! recorded bin where the model stops (with the pass's recorded sums and
+//! engine state there); every pass after it is simulated, and they decide
+//! the end. A model must reproduce the pass it was recorded from within
+//! [`SELF_CHECK`] of its SOC drop.
 //!
 //! [`Battery::soc_breakpoints`]: crate::components::battery::Battery::soc_breakpoints
 
@@ -49,7 +52,7 @@ use crate::error::Result;
 use crate::powertrain::{CycleTotals, Pass, Powertrain};
 use crate::sim::range::pass_bound;
 use crate::vehicle::Depletion;
-use model::PassModel;
+use model::{PassModel, Prediction};
 
 /// A pass already run with a recorder, to be taken as a depletion's first.
 #[derive(Debug, Clone, PartialEq)]
@@ -132,23 +135,41 @@ impl<P: Powertrain> Depleting<'_, P> {
             if done >= bound {
                 break Ending::Bounded;
             }
-            let t = match model.as_ref().and_then(|m| m.predict(pass.soc_start)) {
-                Some(t) => t,
-                None => {
+            let prediction = model
+                .as_ref()
+                .map_or(Prediction::Nothing, |m| m.predict(pass.soc_start));
+            let t = match prediction {
+                Prediction::Whole(t) => t,
+                // The model followed the pass part-way: simulate the rest,
+                // and every pass after it.
+                Prediction::Until { first_step, totals } => {
+                    simulated += 1;
+                    (model, seeking) = (None, false);
+                    let rest = Pass {
+                        soc_start: totals.soc_end,
+                        engine_on: totals.engine_on_at_end,
+                        first_step,
+                        ..pass
+                    };
+                    totals.then(&pt.run_pass(forces, &rest, |_| {}))
+                }
+                Prediction::Nothing => {
                     simulated += 1;
                     seeking &= model.take().is_none();
-                    let run = first
-                        .take()
-                        .unwrap_or_else(|| simulate(pt, forces, &pass, seeking));
-                    let t = run.totals;
+                    let (t, recorder) = match first.take() {
+                        Some(given) => (given.totals, Some(given.recorder)),
+                        None => simulate(pt, forces, &pass, seeking),
+                    };
                     let usable = !t.stopped
                         && !pass.engine_on
                         && !t.engine_on_at_end
                         && t.battery_limited_steps == 0
                         && t.soc_end < pass.soc_start
                         && alike(&t);
-                    if let (true, true, Some((battery, window))) = (seeking, usable, pack) {
-                        let (recorder, start) = (&run.recorder, pass.soc_start);
+                    if let (true, true, Some((battery, window)), Some(recorder)) =
+                        (seeking, usable, pack, recorder)
+                    {
+                        let start = pass.soc_start;
                         model = PassModel::new(battery, window, stop_soc, recorder, start, t);
                     }
                     t
@@ -182,12 +203,12 @@ fn simulate<P: Powertrain>(
     forces: &CycleForces,
     pass: &Pass,
     record: bool,
-) -> RecordedPass {
-    let mut recorder = PassRecorder::new(forces, pass.soc_start);
-    let totals = if record {
-        pt.run_pass(forces, pass, |r| recorder.observe(r))
+) -> (CycleTotals, Option<PassRecorder>) {
+    if record {
+        let mut recorder = PassRecorder::new(forces, pass.soc_start);
+        let totals = pt.run_pass(forces, pass, |r| recorder.observe(r));
+        (totals, Some(recorder))
     } else {
-        pt.run_pass(forces, pass, |_| {})
-    };
-    RecordedPass { totals, recorder }
+        (pt.run_pass(forces, pass, |_| {}), None)
+    }
 }

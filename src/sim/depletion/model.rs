@@ -147,6 +147,22 @@ struct Position {
     kappa_max: [f64; 2],
 }
 
+/// What [`PassModel::predict`] makes of a pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Prediction {
+    /// The whole pass.
+    Whole(CycleTotals),
+    /// The pass up to the start of cycle step `first_step`, where the model
+    /// stops following it: its sums so far, with the SOC and the engine
+    /// state there.
+    Until {
+        first_step: usize,
+        totals: CycleTotals,
+    },
+    /// Nothing: the pass is simulated from its start.
+    Nothing,
+}
+
 /// Passes alike to a recorded one, followed on the battery alone.
 pub(super) struct PassModel<'a> {
     battery: &'a dyn Battery,
@@ -159,6 +175,8 @@ pub(super) struct PassModel<'a> {
     /// The whole pass as one bin (its moments and peaks bound the loss the
     /// series leaves out).
     whole: Bin,
+    /// Where each recorded bin starts ([`PassRecorder::starts`]).
+    starts: Box<[(usize, CycleTotals)]>,
     capacity_c: f64,
     window: SocWindow,
     stop_soc: f64,
@@ -173,7 +191,7 @@ impl<'a> PassModel<'a> {
         battery: &'a dyn Battery,
         window: SocWindow,
         stop_soc: f64,
-        recorder: &PassRecorder,
+        recorder: PassRecorder,
         soc_start: f64,
         recorded: CycleTotals,
     ) -> Option<Self> {
@@ -191,20 +209,23 @@ impl<'a> PassModel<'a> {
                 whole.append(bin);
                 whole
             }),
+            starts: recorder.starts,
             capacity_c: battery.capacity_ah() * C_PER_AH,
             window,
             stop_soc,
             recorded,
         };
-        let again = model.predict(soc_start)?;
+        let Prediction::Whole(again) = model.predict(soc_start) else {
+            return None;
+        };
         let drop = soc_start - recorded.soc_end;
         ((again.soc_end - recorded.soc_end).abs() <= SELF_CHECK * drop).then_some(model)
     }
 
-    /// The pass from `soc_start`, or `None` when it may come near the stop
-    /// SOC or the battery's limits, or the loss series may leave out more
-    /// than [`SERIES_TAIL`] of its chemical energy.
-    pub(super) fn predict(&self, soc_start: f64) -> Option<CycleTotals> {
+    /// The pass from `soc_start`: whole, or as far as it stays clear of the
+    /// stop SOC and the battery's limits, with the loss series leaving out
+    /// at most [`SERIES_TAIL`] of its chemical energy.
+    pub(super) fn predict(&self, soc_start: f64) -> Prediction {
         let piece = Piece::holding(self.battery, soc_start);
         let mut at = Position {
             soc: soc_start,
@@ -215,25 +236,58 @@ impl<'a> PassModel<'a> {
         };
         for (bin, &(from, to)) in self.bins.iter().zip(&self.parts) {
             if self.within_piece(bin, &at) {
-                at = self.advance(bin, &at)?;
+                match self.advance(bin, &at) {
+                    Some(next) => at = next,
+                    None => return self.until(from, &at),
+                }
             } else {
-                for part in &self.fine[from..to] {
-                    at = self.advance(part, &at)?;
+                for (part, index) in self.fine[from..to].iter().zip(from..) {
+                    match self.advance(part, &at) {
+                        Some(next) => at = next,
+                        None => return self.until(index, &at),
+                    }
                 }
             }
         }
+        if !self.tail_bounded(&at) {
+            return Prediction::Nothing;
+        }
+        Prediction::Whole(self.with_battery(&self.recorded, &at))
+    }
+
+    /// The pass followed up to the start of recorded bin `index`, where the
+    /// model stands `at`: nothing at the first bin or where the series'
+    /// tail is not bounded.
+    fn until(&self, index: usize, at: &Position) -> Prediction {
+        match self.starts.get(index) {
+            Some(&(first_step, before)) if index > 0 && first_step > 0 && self.tail_bounded(at) => {
+                Prediction::Until {
+                    first_step,
+                    totals: self.with_battery(&before, at),
+                }
+            }
+            _ => Prediction::Nothing,
+        }
+    }
+
+    /// Whether the loss the series left out up to `at` is within
+    /// [`SERIES_TAIL`] of its chemical energy (bounded over the whole
+    /// pass's moments).
+    fn tail_bounded(&self, at: &Position) -> bool {
         // κ over a bin lies between its ends (1 % margin).
         let kappa_max = at.kappa_max.map(|k| 1.01 * k);
-        let bounded = self.whole.tail_bound_j(kappa_max) <= SERIES_TAIL * at.chemical_j.abs();
-        if !bounded {
-            return None;
-        }
-        Some(CycleTotals {
+        self.whole.tail_bound_j(kappa_max) <= SERIES_TAIL * at.chemical_j.abs()
+    }
+
+    /// The recorded sums `recorded` with the battery's figures where the
+    /// model stands `at`.
+    fn with_battery(&self, recorded: &CycleTotals, at: &Position) -> CycleTotals {
+        CycleTotals {
             soc_end: at.soc,
             chemical_j: at.chemical_j,
-            battery_loss_j: at.chemical_j - self.recorded.terminal_j,
-            ..self.recorded
-        })
+            battery_loss_j: at.chemical_j - recorded.terminal_j,
+            ..*recorded
+        }
     }
 
     /// Whether every SOC `bin` may pass from `at` lies on `at`'s piece.

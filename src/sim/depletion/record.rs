@@ -4,7 +4,7 @@
 //! excursions and the peak powers.
 
 use crate::components::CycleForces;
-use crate::powertrain::StepRecord;
+use crate::powertrain::{CycleTotals, StepRecord};
 
 /// Bins of steps a pass is recorded in, by step index.
 pub const RECORDED_BINS: usize = 64;
@@ -220,6 +220,10 @@ pub struct PassRecorder {
     /// The [`RECORDED_BINS`] bins, on the heap: a recorder moves between
     /// passes and models, and these are most of its size.
     pub(super) bins: Box<[Bin]>,
+    /// Where each bin starts: the index of its first step and the pass's
+    /// sums before it (engine state included), for a pass followed that
+    /// far and simulated on (bin 0's are not kept).
+    pub(super) starts: Box<[(usize, CycleTotals)]>,
     steps: usize,
     seen: usize,
     soc: f64,
@@ -230,6 +234,7 @@ impl PassRecorder {
     pub fn new(forces: &CycleForces, soc_start: f64) -> Self {
         PassRecorder {
             bins: vec![Bin::EMPTY; RECORDED_BINS].into_boxed_slice(),
+            starts: vec![(0, CycleTotals::default()); RECORDED_BINS].into_boxed_slice(),
             steps: forces.kinematics().steps().len().max(1),
             seen: 0,
             soc: soc_start,
@@ -239,12 +244,28 @@ impl PassRecorder {
     /// Records one served step.
     #[inline]
     pub fn observe(&mut self, record: &StepRecord<'_>) {
-        let index = (self.seen * RECORDED_BINS / self.steps).min(RECORDED_BINS - 1);
+        let index = self.bin_of(self.seen);
         self.seen += 1;
         let battery = &record.outcome.battery;
         let after = battery.soc_after;
         self.bins[index].add(self.soc, after, battery.terminal_power_w, record.step.dt_s);
         self.soc = after;
+        // The bins starting at the next step (more than one when some are
+        // empty).
+        let next = self.bin_of(self.seen);
+        if next > index && self.seen < self.steps {
+            let mut before = *record.totals;
+            before.engine_on_at_end = record.outcome.engine_on;
+            for start in &mut self.starts[index + 1..=next] {
+                *start = (self.seen, before);
+            }
+        }
+    }
+
+    /// The bin of step `index`.
+    #[inline]
+    fn bin_of(&self, index: usize) -> usize {
+        (index * RECORDED_BINS / self.steps).min(RECORDED_BINS - 1)
     }
 
     /// The recorded bins merged into [`BINS`] of about equal SOC drop, and

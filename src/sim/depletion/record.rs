@@ -212,6 +212,12 @@ impl Bin {
     }
 }
 
+/// The first of `steps` steps in recorded bin `bin` (step i is in bin
+/// ⌊i·[`RECORDED_BINS`]/steps⌋).
+fn start_of(bin: usize, steps: usize) -> usize {
+    (bin * steps).div_ceil(RECORDED_BINS)
+}
+
 /// Records a pass's battery demand for the depletion model: give it every
 /// step of one whole pass of the cycle it was made for. Fixed size, no
 /// allocation.
@@ -226,17 +232,23 @@ pub struct PassRecorder {
     pub(super) starts: Box<[(usize, CycleTotals)]>,
     steps: usize,
     seen: usize,
+    /// The bin of the next step, and the step the bin after it starts at.
+    bin: usize,
+    next_start: usize,
     soc: f64,
 }
 
 impl PassRecorder {
     /// A recorder for a pass of `forces`' cycle from `soc_start`.
     pub fn new(forces: &CycleForces, soc_start: f64) -> Self {
+        let steps = forces.kinematics().steps().len().max(1);
         PassRecorder {
             bins: vec![Bin::EMPTY; RECORDED_BINS].into_boxed_slice(),
             starts: vec![(0, CycleTotals::default()); RECORDED_BINS].into_boxed_slice(),
-            steps: forces.kinematics().steps().len().max(1),
+            steps,
             seen: 0,
+            bin: 0,
+            next_start: start_of(1, steps),
             soc: soc_start,
         }
     }
@@ -244,28 +256,23 @@ impl PassRecorder {
     /// Records one served step.
     #[inline]
     pub fn observe(&mut self, record: &StepRecord<'_>) {
-        let index = self.bin_of(self.seen);
-        self.seen += 1;
         let battery = &record.outcome.battery;
         let after = battery.soc_after;
-        self.bins[index].add(self.soc, after, battery.terminal_power_w, record.step.dt_s);
+        let bin = self.bin.min(RECORDED_BINS - 1);
+        self.bins[bin].add(self.soc, after, battery.terminal_power_w, record.step.dt_s);
         self.soc = after;
+        self.seen += 1;
         // The bins starting at the next step (more than one when some are
         // empty).
-        let next = self.bin_of(self.seen);
-        if next > index && self.seen < self.steps {
+        if self.seen >= self.next_start && self.seen < self.steps {
             let mut before = *record.totals;
             before.engine_on_at_end = record.outcome.engine_on;
-            for start in &mut self.starts[index + 1..=next] {
-                *start = (self.seen, before);
+            while self.seen >= self.next_start && self.bin + 1 < RECORDED_BINS {
+                self.bin += 1;
+                self.starts[self.bin] = (self.seen, before);
+                self.next_start = start_of(self.bin + 1, self.steps);
             }
         }
-    }
-
-    /// The bin of step `index`.
-    #[inline]
-    fn bin_of(&self, index: usize) -> usize {
-        (index * RECORDED_BINS / self.steps).min(RECORDED_BINS - 1)
     }
 
     /// The recorded bins merged into [`BINS`] of about equal SOC drop, and

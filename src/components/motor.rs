@@ -53,6 +53,12 @@ pub trait Motor {
         self.at_speed(speed_radps).electrical_power_w(torque_nm)
     }
 
+    /// An upper bound on the electrical power along the motoring envelope,
+    /// at every speed from 0 to ω_max, W (+∞: none known).
+    fn full_load_electrical_bound_w(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// Base speed P_peak/T_peak, where the power limit takes over, rad/s.
     fn base_speed_radps(&self) -> f64 {
         self.peak_power_w() / self.peak_torque_nm()
@@ -164,6 +170,10 @@ impl<M: Motor> Motor for &M {
         (**self).electrical_power_w(speed_radps, torque_nm)
     }
 
+    fn full_load_electrical_bound_w(&self) -> f64 {
+        (**self).full_load_electrical_bound_w()
+    }
+
     #[inline(always)]
     fn base_speed_radps(&self) -> f64 {
         (**self).base_speed_radps()
@@ -180,6 +190,41 @@ impl<M: Motor> Motor for &M {
     fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output {
         (**self).visit(visitor)
     }
+}
+
+/// The most motoring torque `motor` gives at `speed_radps` drawing at most
+/// `electrical_w`, N·m (≥ 0; 0 above ω_max or without power). With
+/// `covered` — `electrical_w` at least [`Motor::full_load_electrical_bound_w`]
+/// — the envelope alone, without evaluating the machine's losses: the
+/// power then never binds, and the result is the same.
+#[inline]
+pub fn full_load_torque_nm(
+    motor: &impl Motor,
+    speed_radps: f64,
+    electrical_w: f64,
+    covered: bool,
+) -> f64 {
+    if speed_radps > motor.max_speed_radps() || electrical_w <= 0.0 {
+        return 0.0;
+    }
+    if covered {
+        return motor.max_torque_nm(speed_radps).max(0.0);
+    }
+    let line = motor.at_speed(speed_radps);
+    // At standstill any positive power allows the full envelope torque.
+    let torque_nm = if speed_radps > 0.0 {
+        line.max_torque_nm()
+            .min(line.torque_for_power_nm(electrical_w))
+    } else {
+        line.max_torque_nm()
+    };
+    torque_nm.max(0.0)
+}
+
+/// Whether `electrical_w` covers `motor`'s whole motoring envelope (with a
+/// margin of 10⁻⁹ for rounding): see [`full_load_torque_nm`].
+pub fn covers_envelope(motor: &impl Motor, electrical_w: f64) -> bool {
+    motor.full_load_electrical_bound_w() * (1.0 + 1e-9) <= electrical_w
 }
 
 /// A machine at one shaft speed.
@@ -422,6 +467,10 @@ impl Motor for MotorModel {
 
     fn mass_kg(&self) -> f64 {
         each_model!(MotorModel, self, m => m.mass_kg())
+    }
+
+    fn full_load_electrical_bound_w(&self) -> f64 {
+        each_model!(MotorModel, self, m => m.full_load_electrical_bound_w())
     }
 
     fn visit<V: MotorVisitor>(&self, visitor: V) -> V::Output {

@@ -51,6 +51,38 @@ impl Polynomial {
     pub fn coefficients(&self) -> &[f64] {
         &self.coefficients
     }
+
+    /// Bounds (lowest, highest) that hold the polynomial's values for every
+    /// x in [`lo`, `hi`] (0 ≤ lo ≤ hi): interval Horner on 64 equal pieces,
+    /// widened for rounding. Rigorous, and close for smooth fits.
+    pub fn bounds_on(&self, lo: f64, hi: f64) -> (f64, f64) {
+        const PIECES: usize = 64;
+        let scale: f64 = self
+            .coefficients
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * hi.abs().max(1.0) + c.abs());
+        let margin = 1e-12 * scale;
+        let width = (hi - lo) / PIECES as f64;
+        (0..PIECES)
+            .map(|i| {
+                let (a, b) = (lo + width * i as f64, lo + width * (i + 1) as f64);
+                let b = if i + 1 == PIECES { hi } else { b };
+                self.coefficients
+                    .iter()
+                    .rev()
+                    .fold((0.0, 0.0), |(p, q): (f64, f64), &c| {
+                        // [p, q]·[a, b] with 0 ≤ a ≤ b, then + c.
+                        let products = [p * a, p * b, q * a, q * b];
+                        let low = products.iter().copied().fold(f64::INFINITY, f64::min);
+                        let high = products.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                        (low + c, high + c)
+                    })
+            })
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), (p, q)| {
+                (low.min(p - margin), high.max(q + margin))
+            })
+    }
 }
 
 impl TryFrom<Vec<f64>> for Polynomial {
@@ -64,6 +96,26 @@ impl TryFrom<Vec<f64>> for Polynomial {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounds_hold_every_value_and_are_close() {
+        let p = Polynomial::new("p", vec![0.361, 0.00999, -0.00019]).unwrap();
+        let (low, high) = p.bounds_on(0.0, 30.0);
+        let values: Vec<f64> = (0..=3000).map(|i| p.eval(0.01 * i as f64)).collect();
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            low <= min && max <= high,
+            "[{low}, {high}] misses [{min}, {max}]"
+        );
+        assert!(
+            min - low < 0.01 * min && high - max < 0.01 * max,
+            "[{low}, {high}] for [{min}, {max}]"
+        );
+        let constant = Polynomial::new("c", vec![2.5]).unwrap();
+        let (low, high) = constant.bounds_on(0.0, 10.0);
+        assert!(low <= 2.5 && 2.5 <= high && high - low < 1e-9);
+    }
 
     #[test]
     fn evaluates_constant_term_first() {

@@ -20,7 +20,9 @@ use super::{
     WheelDemand,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
-use crate::components::motor::{Motor, MotorAtSpeed, MotorModel, MotorVisitor};
+use crate::components::motor::{
+    covers_envelope, full_load_torque_nm, Motor, MotorAtSpeed, MotorModel, MotorVisitor,
+};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, MotorMap};
 use crate::kinematics::{Step, StepKind};
@@ -304,14 +306,14 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     /// Motor envelope within the battery's discharge limit at the top of the
     /// window (after the accessory load), through the reduction.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        self.force_within_power(speed_mps, r_w, self.wot_battery_w())
+        self.force_within_power(speed_mps, r_w, self.wot_battery_w(), false)
     }
 
     /// Full load within what the usable window can supply over `duration_s`.
     fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
         let available_w =
             self.window.sustained_power_w(&self.battery, duration_s) - self.electrical.accessory_w;
-        self.force_within_power(speed_mps, r_w, available_w)
+        self.force_within_power(speed_mps, r_w, available_w, false)
     }
 
     fn speed_limit_mps(&self, r_w: f64) -> f64 {
@@ -319,9 +321,11 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     }
 
     fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
+        let battery_w = self.wot_battery_w();
         visitor.visit(&AtFullLoad {
             powertrain: self,
-            battery_w: self.wot_battery_w(),
+            battery_w,
+            covered: covers_envelope(&self.motor, battery_w),
         })
     }
 }
@@ -330,7 +334,7 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
 impl<M: Motor, B: Battery, T: Transmission> Traction for AtFullLoad<'_, Electric<M, B, T>> {
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         self.powertrain
-            .force_within_power(speed_mps, r_w, self.battery_w)
+            .force_within_power(speed_mps, r_w, self.battery_w, self.covered)
     }
 
     fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
@@ -350,20 +354,18 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
         self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w
     }
 
-    /// Full-load tractive force with at most `electrical_w` for the motor, N.
-    fn force_within_power(&self, speed_mps: f64, r_w: f64, electrical_w: f64) -> f64 {
+    /// Full-load tractive force with at most `electrical_w` for the motor
+    /// (`covered`: which covers its envelope), N.
+    #[inline]
+    fn force_within_power(
+        &self,
+        speed_mps: f64,
+        r_w: f64,
+        electrical_w: f64,
+        covered: bool,
+    ) -> f64 {
         let speed = self.reduction.input_speed_radps(0, speed_mps, r_w);
-        if speed > self.motor.max_speed_radps() || electrical_w <= 0.0 {
-            return 0.0;
-        }
-        let line = self.motor.at_speed(speed);
-        // At standstill any positive power allows the full envelope torque.
-        let torque = if speed > 0.0 {
-            line.max_torque_nm()
-                .min(line.torque_for_power_nm(electrical_w))
-        } else {
-            line.max_torque_nm()
-        };
-        self.reduction.wheel_force_n(0, torque.max(0.0), r_w)
+        let torque = full_load_torque_nm(&self.motor, speed, electrical_w, covered);
+        self.reduction.wheel_force_n(0, torque, r_w)
     }
 }

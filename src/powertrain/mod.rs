@@ -90,13 +90,18 @@ pub trait TractionVisitor {
 
 /// A powertrain with a pack at full load: the battery power its motor gets
 /// over a whole test, W (the pack's discharge limit at the top of the window
-/// after the accessory load), computed once.
+/// after the accessory load), computed once, and whether it covers the
+/// motor's whole envelope ([`covers_envelope`]).
+///
+/// [`covers_envelope`]: crate::components::motor::covers_envelope
 #[derive(Debug, Clone, Copy)]
 pub struct AtFullLoad<'a, P> {
     /// The powertrain.
     pub powertrain: &'a P,
     /// Battery power for the motor, W.
     pub battery_w: f64,
+    /// Whether that power covers the motor's envelope at every speed.
+    pub covered: bool,
 }
 
 /// A step's demand at the wheels.

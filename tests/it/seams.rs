@@ -358,9 +358,25 @@ impl pevsize::powertrain::TractionVisitor for Forces {
 }
 
 /// The full-load view a wide-open-throttle test runs on computes the
-/// battery's part once and gives the powertrain's own forces to the bit.
+/// battery's part once — and where that covers the motor's envelope, as on
+/// the shipped BEVs, takes the envelope without the motor's losses — and
+/// gives the powertrain's own forces to the bit.
 #[test]
 fn the_full_load_view_gives_the_powertrains_forces_to_the_bit() {
+    for file in ["bev.toml", "bev_6to1.toml"] {
+        let car = Vehicle::from_file(&crate::common::vehicle(file)).unwrap();
+        let Some(pevsize::powertrain::AnyPowertrain::Electric(bev)) = &car.powertrain else {
+            panic!("{file} is electric");
+        };
+        let battery_w = pevsize::components::battery::Battery::max_discharge_power_w(
+            &bev.battery,
+            bev.window.max,
+        ) - bev.electrical.accessory_w;
+        assert!(
+            pevsize::components::motor::covers_envelope(&bev.motor, battery_w),
+            "{file}"
+        );
+    }
     for file in ["hrv.toml", "bev.toml", "bev_6to1.toml", "phev.toml"] {
         let car = Vehicle::from_file(&crate::common::vehicle(file)).unwrap();
         let pt = car.powertrain.as_ref().unwrap();

@@ -172,6 +172,20 @@ impl Motor for WillansMotor {
         self.max_speed_radps
     }
 
+    /// Along the envelope T·ω ≤ P_peak, so P_el = (T·ω + p_loss·2V_r·ω)/e
+    /// is at most (P_peak + max p_loss·2V_r·ω_max)/min e over
+    /// [0, c_m,max] ([`Polynomial::bounds_on`]).
+    fn full_load_electrical_bound_w(&self) -> f64 {
+        let (e_min, _) = self.e.bounds_on(0.0, self.max_rotor_speed_mps);
+        let (_, p_loss_max) = self.p_loss_pa.bounds_on(0.0, self.max_rotor_speed_mps);
+        let loss_w = p_loss_max.max(0.0) * self.two_rotor_volume_m3 * self.max_speed_radps;
+        if e_min > 0.0 {
+            (self.peak_power_w + loss_w) / e_min
+        } else {
+            f64::INFINITY
+        }
+    }
+
     fn peak_torque_nm(&self) -> f64 {
         self.peak_torque_nm
     }
@@ -205,6 +219,39 @@ pub(crate) mod tests {
             mass_kg: 73_000.0 / 1400.0,
         })
         .unwrap()
+    }
+
+    #[test]
+    fn the_full_load_bound_holds_and_a_covered_envelope_gives_the_same_torque() {
+        use crate::components::motor::{covers_envelope, full_load_torque_nm};
+        let motor = bosch_img();
+        let bound_w = motor.full_load_electrical_bound_w();
+        let speeds = (0..=7000).map(|i| motor.max_speed_radps() * i as f64 / 7000.0);
+        let most_w = speeds
+            .clone()
+            .map(|w| motor.electrical_power_w(w, motor.max_torque_nm(w)))
+            .fold(0.0, f64::max);
+        // Close: the loss bound takes the highest loss at the highest speed.
+        assert!(
+            most_w <= bound_w && bound_w < 1.2 * most_w,
+            "{most_w} W, bound {bound_w} W"
+        );
+        for electrical_w in [bound_w * 1.000_001, 2.0 * bound_w] {
+            assert!(covers_envelope(&motor, electrical_w));
+            for w in speeds
+                .clone()
+                .chain([0.0, 1e-9, motor.max_speed_radps() + 1.0])
+            {
+                let full = full_load_torque_nm(&motor, w, electrical_w, false);
+                let covered = full_load_torque_nm(&motor, w, electrical_w, true);
+                assert_eq!(
+                    full.to_bits(),
+                    covered.to_bits(),
+                    "{w} rad/s, {electrical_w} W"
+                );
+            }
+        }
+        assert!(!covers_envelope(&motor, 0.99 * most_w));
     }
 
     #[test]

@@ -32,7 +32,9 @@ use super::{
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
-use crate::components::motor::{Motor, MotorAtSpeed, MotorModel, MotorVisitor};
+use crate::components::motor::{
+    covers_envelope, full_load_torque_nm, Motor, MotorModel, MotorVisitor,
+};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, EngineMap, MotorMap};
 use crate::kinematics::{Step, StepKind};
@@ -247,9 +249,15 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         CsController::new(&self.control, self.hybrid.cs_soc_target, factor, minimiser)
     }
 
-    fn full_load_force_n(&self, speed_mps: f64, r_w: f64, motor_electrical_w: f64) -> f64 {
+    fn full_load_force_n(
+        &self,
+        speed_mps: f64,
+        r_w: f64,
+        motor_electrical_w: f64,
+        covered: bool,
+    ) -> f64 {
         (0..self.gearbox.gear_count())
-            .map(|gear| self.gear_force_n(gear, speed_mps, r_w, motor_electrical_w))
+            .map(|gear| self.gear_force_n(gear, speed_mps, r_w, motor_electrical_w, covered))
             .fold(0.0, f64::max)
     }
 
@@ -259,27 +267,28 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w
     }
 
-    /// Both machines at full load in `gear`, the motor within `motor_electrical_w`, N.
-    fn gear_force_n(&self, gear: usize, speed_mps: f64, r_w: f64, motor_electrical_w: f64) -> f64 {
+    /// Both machines at full load in `gear`, the motor within
+    /// `motor_electrical_w` (`covered`: which covers its envelope), N.
+    fn gear_force_n(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        r_w: f64,
+        motor_electrical_w: f64,
+        covered: bool,
+    ) -> f64 {
         let lock = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
         if lock > self.motor.max_speed_radps() {
             return 0.0;
         }
-        let line = self.motor.at_speed(lock);
-        let motor_nm = if lock > 0.0 && motor_electrical_w > 0.0 {
-            line.max_torque_nm()
-                .min(line.torque_for_power_nm(motor_electrical_w))
-        } else {
-            line.max_torque_nm() * f64::from(motor_electrical_w > 0.0)
-        };
+        let motor_nm = full_load_torque_nm(&self.motor, lock, motor_electrical_w, covered);
         let engine_speed = if gear == 0 {
             lock.max(self.launch_speed_radps)
         } else {
             lock
         };
         let engine_nm = self.engine.max_torque_nm(engine_speed);
-        self.gearbox
-            .wheel_force_n(gear, motor_nm.max(0.0) + engine_nm, r_w)
+        self.gearbox.wheel_force_n(gear, motor_nm + engine_nm, r_w)
     }
 }
 
@@ -502,13 +511,18 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
     /// ω_launch in first gear below it; motor within the battery's discharge
     /// limit at the top of the window).
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        self.full_load_force_n(speed_mps, r_w, self.wot_battery_w())
+        self.full_load_force_n(speed_mps, r_w, self.wot_battery_w(), false)
     }
 
     /// The engine's full load plus what the usable window supplies over `duration_s`.
     fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
         let battery_w = self.window.sustained_power_w(&self.battery, duration_s);
-        self.full_load_force_n(speed_mps, r_w, battery_w - self.electrical.accessory_w)
+        self.full_load_force_n(
+            speed_mps,
+            r_w,
+            battery_w - self.electrical.accessory_w,
+            false,
+        )
     }
 
     fn speed_limit_mps(&self, r_w: f64) -> f64 {
@@ -519,13 +533,15 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
         (gear < self.gearbox.gear_count())
-            .then(|| self.gear_force_n(gear, speed_mps, r_w, self.wot_battery_w()))
+            .then(|| self.gear_force_n(gear, speed_mps, r_w, self.wot_battery_w(), false))
     }
 
     fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
+        let battery_w = self.wot_battery_w();
         visitor.visit(&AtFullLoad {
             powertrain: self,
-            battery_w: self.wot_battery_w(),
+            battery_w,
+            covered: covers_envelope(&self.motor, battery_w),
         })
     }
 }
@@ -537,7 +553,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction
 {
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         self.powertrain
-            .full_load_force_n(speed_mps, r_w, self.battery_w)
+            .full_load_force_n(speed_mps, r_w, self.battery_w, self.covered)
     }
 
     fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
@@ -552,7 +568,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
         (gear < self.powertrain.gearbox.gear_count()).then(|| {
             self.powertrain
-                .gear_force_n(gear, speed_mps, r_w, self.battery_w)
+                .gear_force_n(gear, speed_mps, r_w, self.battery_w, self.covered)
         })
     }
 }

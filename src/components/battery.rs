@@ -254,12 +254,18 @@ impl PackElectrical {
         terminal_w - 1e-12 * terminal_w.abs()
     }
 
-    /// Terminal powers (discharge side, charge side) at which the marginal
-    /// chemical power d(chem)/dP equals `slope` (> 0), W.
+    /// The terminal power at which the marginal chemical power
+    /// d(chem)/dP = V_oc/√(V_oc² − 4RP) equals `slope` (> 0), W:
+    /// V_oc²·(1 − 1/slope²)/(4R), discharging (R of discharge) for a slope
+    /// of at least 1, charging (R of charge) below.
     #[inline]
-    pub fn terminal_w_at_marginal(&self, slope: f64) -> [f64; 2] {
+    pub fn terminal_w_at_marginal(&self, slope: f64) -> f64 {
         let factor = self.v_oc * self.v_oc * (1.0 - 1.0 / (slope * slope)) / 4.0;
-        [factor / self.r_discharge_ohm, factor / self.r_charge_ohm]
+        if slope >= 1.0 {
+            factor / self.r_discharge_ohm
+        } else {
+            factor / self.r_charge_ohm
+        }
     }
 }
 
@@ -715,6 +721,22 @@ mod tests {
             Error::Invalid { field, .. } => field,
             Error::InFile { source, .. } => field_of(*source),
             other => panic!("not a field error: {other}"),
+        }
+    }
+
+    #[test]
+    fn the_terminal_power_at_a_marginal_chemical_power_has_that_marginal() {
+        let pack = PackElectrical {
+            v_oc: 350.0,
+            r_discharge_ohm: 0.21,
+            r_charge_ohm: 0.23,
+        };
+        for slope in [0.8, 0.95, 1.0, 1.05, 1.3] {
+            let p = pack.terminal_w_at_marginal(slope);
+            assert_eq!(p >= 0.0, slope >= 1.0, "slope {slope}: {p} W");
+            let h = 1e-3;
+            let marginal = (pack.chemical_w(p + h) - pack.chemical_w(p - h)) / (2.0 * h);
+            assert!((marginal - slope).abs() < 1e-6, "slope {slope}: {marginal}");
         }
     }
 

@@ -87,10 +87,9 @@ impl Ecms {
             if marginal <= 0.0 {
                 continue;
             }
-            for terminal_w in pack.electrical.terminal_w_at_marginal(marginal) {
-                let motor_nm = config.motor_torque_for_power_nm(terminal_w - accessory_w);
-                out.push((input_nm - motor_nm).clamp(lo, hi));
-            }
+            let terminal_w = pack.electrical.terminal_w_at_marginal(marginal);
+            let motor_nm = config.motor_torque_for_power_nm(terminal_w - accessory_w);
+            out.push((input_nm - motor_nm).clamp(lo, hi));
         }
         out
     }
@@ -185,8 +184,9 @@ fn split_cost<'o, O: SplitOffer>(
 }
 
 /// Most candidate torques in one configuration: the two bounds, the kink
-/// and a stationary point per motor branch and battery branch.
-const MAX_CANDIDATES: usize = 7;
+/// and a stationary point per motor branch (on the battery branch its
+/// marginal chemical power lies on).
+const MAX_CANDIDATES: usize = 5;
 
 /// The distinct engine torques to price in one configuration, in the order
 /// found (a torque found twice has one price: pricing it again cannot win).

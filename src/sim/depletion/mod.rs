@@ -81,7 +81,8 @@ pub struct Run {
     pub ending: Ending,
     /// Passes taken.
     pub passes: usize,
-    /// Of them, passes simulated (a given first pass included).
+    /// Of them, passes simulated, whole or from where the model stopped
+    /// following them (a given first pass included).
     pub simulated: usize,
 }
 
@@ -106,8 +107,7 @@ impl<P: Powertrain> Depleting<'_, P> {
     /// [`pass_bound`] of the first. Passes are simulated, or with
     /// [`Depletion::Skip`] predicted where a recorded pass is alike: the
     /// engine off at its start and end, no battery-limited step, and `alike`
-    /// of its totals. `first`, when
-    /// given, is the first pass already run.
+    /// of its totals. `first`, when given, is the first pass already run.
     pub fn run(
         self,
         mut first: Option<RecordedPass>,

@@ -219,8 +219,8 @@ fn start_of(bin: usize, steps: usize) -> usize {
 }
 
 /// Records a pass's battery demand for the depletion model: give it every
-/// step of one whole pass of the cycle it was made for. Fixed size, no
-/// allocation.
+/// step of one whole pass of the cycle it was made for. Its size is fixed
+/// (two boxes, allocated when it is made); recording allocates nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassRecorder {
     /// The [`RECORDED_BINS`] bins, on the heap: a recorder moves between

@@ -15,7 +15,8 @@
 
 use super::{
     run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepLosses,
-    StepOutcome, StepRecord, StepServer, Storage, TraceColumns, Traction, WheelDemand,
+    StepOutcome, StepRecord, StepServer, Storage, TraceColumns, Traction, TractionVisitor,
+    WheelDemand,
 };
 use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
 use crate::components::transmission::{Gearbox, Shift, Transmission};
@@ -608,15 +609,37 @@ impl<E, T: Transmission, O: FnMut(&StepRecord<'_>)> EngineVisitor for ConcretePa
     type Output = CycleTotals;
 
     fn visit<X: Engine>(self, engine: &X) -> CycleTotals {
-        let pt = self.pt;
-        let concrete = Conventional {
-            engine,
-            gearbox: &pt.gearbox,
-            accessory_w: pt.accessory_w,
-            launch_speed_radps: pt.launch_speed_radps,
-            control: pt.control,
-        };
+        let concrete = self.pt.with_engine(engine);
         run_steps(&mut &concrete, self.forces, self.pass, 0.0, self.observe)
+    }
+}
+
+/// A wide-open-throttle visitor handed the powertrain with its engine as
+/// its concrete model.
+struct ConcreteFullLoad<'a, E, T, V> {
+    pt: &'a Conventional<E, T>,
+    visitor: V,
+}
+
+impl<E, T: Transmission, V: TractionVisitor> EngineVisitor for ConcreteFullLoad<'_, E, T, V> {
+    type Output = V::Output;
+
+    fn visit<X: Engine>(self, engine: &X) -> V::Output {
+        self.visitor.visit(&self.pt.with_engine(engine))
+    }
+}
+
+impl<E, T> Conventional<E, T> {
+    /// This powertrain with `engine` (its engine's concrete model) in place
+    /// of its engine, borrowing the rest.
+    fn with_engine<'a, X>(&'a self, engine: &'a X) -> Conventional<&'a X, &'a T> {
+        Conventional {
+            engine,
+            gearbox: &self.gearbox,
+            accessory_w: self.accessory_w,
+            launch_speed_radps: self.launch_speed_radps,
+            control: self.control,
+        }
     }
 }
 
@@ -688,5 +711,11 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
         (gear < self.gearbox.gear_count()).then(|| self.full_load_force_n(gear, speed_mps, r_w))
+    }
+
+    /// The powertrain with its engine as the concrete model (dispatched
+    /// once per test, not at every step).
+    fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
+        self.engine.visit(ConcreteFullLoad { pt: self, visitor })
     }
 }

@@ -15,13 +15,13 @@
 //! or builds errors per step.
 
 use super::{
-    run_steps, AtFullLoad, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses,
-    StepOutcome, StepRecord, StepServer, Stop, Storage, TraceColumns, Traction, TractionVisitor,
-    WheelDemand,
+    run_steps, wot_battery_w, AtFullLoad, CycleTotals, Machine, Mode, Pass, Powertrain,
+    PowertrainMasses, StepOutcome, StepRecord, StepServer, Stop, Storage, TraceColumns, Traction,
+    TractionVisitor, WheelDemand, WithinPower,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::motor::{
-    covers_envelope, full_load_torque_nm, Motor, MotorAtSpeed, MotorModel, MotorVisitor,
+    full_load_torque_nm, Motor, MotorAtSpeed, MotorModel, MotorVisitor,
 };
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, MotorMap};
@@ -306,7 +306,8 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     /// Motor envelope within the battery's discharge limit at the top of the
     /// window (after the accessory load), through the reduction.
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        self.force_within_power(speed_mps, r_w, self.wot_battery_w(), false)
+        let battery_w = wot_battery_w(&self.battery, self.window, self.electrical.accessory_w);
+        self.force_within_power(speed_mps, r_w, battery_w, false)
     }
 
     /// Full load within what the usable window can supply over `duration_s`.
@@ -321,39 +322,25 @@ impl<M: Motor, B: Battery, T: Transmission> Traction for Electric<M, B, T> {
     }
 
     fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
-        let battery_w = self.wot_battery_w();
-        visitor.visit(&AtFullLoad {
-            powertrain: self,
-            battery_w,
-            covered: covers_envelope(&self.motor, battery_w),
-        })
+        let accessory_w = self.electrical.accessory_w;
+        visitor.visit(&AtFullLoad::new(
+            self,
+            &self.motor,
+            &self.battery,
+            self.window,
+            accessory_w,
+        ))
     }
 }
 
-/// The motor envelope within the battery power computed once.
-impl<M: Motor, B: Battery, T: Transmission> Traction for AtFullLoad<'_, Electric<M, B, T>> {
-    fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        self.powertrain
-            .force_within_power(speed_mps, r_w, self.battery_w, self.covered)
-    }
-
-    fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
-        self.powertrain
-            .sustained_tractive_force_n(speed_mps, r_w, duration_s)
-    }
-
-    fn speed_limit_mps(&self, r_w: f64) -> f64 {
-        self.powertrain.speed_limit_mps(r_w)
+/// The motor envelope within the battery power.
+impl<M: Motor, B: Battery, T: Transmission> WithinPower for Electric<M, B, T> {
+    fn force_within_n(&self, speed_mps: f64, r_w: f64, battery_w: f64, covered: bool) -> f64 {
+        self.force_within_power(speed_mps, r_w, battery_w, covered)
     }
 }
 
 impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
-    /// What the battery gives the motor at full load: its discharge limit at
-    /// the top of the window after the accessory load, W.
-    fn wot_battery_w(&self) -> f64 {
-        self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w
-    }
-
     /// Full-load tractive force with at most `electrical_w` for the motor
     /// (`covered`: which covers its envelope), N.
     #[inline]

@@ -28,6 +28,7 @@ pub use runner::{run_steps, StepRecord};
 use serde::{Deserialize, Serialize};
 
 use crate::components::battery::{Battery, BatteryStep, SocWindow};
+use crate::components::motor::{covers_envelope, Motor};
 use crate::components::transmission::MAX_GEARS;
 use crate::components::{CycleForces, Mappable};
 use crate::kinematics::{Step, StepKind};
@@ -102,6 +103,93 @@ pub struct AtFullLoad<'a, P> {
     pub battery_w: f64,
     /// Whether that power covers the motor's envelope at every speed.
     pub covered: bool,
+}
+
+impl<'a, P> AtFullLoad<'a, P> {
+    /// `powertrain` at full load, its `motor` on `battery` within `window`
+    /// after an electrical accessory load of `accessory_w` (W).
+    pub fn new(
+        powertrain: &'a P,
+        motor: &impl Motor,
+        battery: &impl Battery,
+        window: SocWindow,
+        accessory_w: f64,
+    ) -> Self {
+        let battery_w = wot_battery_w(battery, window, accessory_w);
+        AtFullLoad {
+            powertrain,
+            battery_w,
+            covered: covers_envelope(motor, battery_w),
+        }
+    }
+}
+
+/// A powertrain with a pack whose full-load forces take the battery power
+/// its motor gets as an argument, so that [`AtFullLoad`] computes it once.
+pub trait WithinPower: Traction {
+    /// Best full-load tractive force at `speed_mps` on wheels of radius
+    /// `wheel_radius_m` with `battery_w` (W) for the motor (`covered`:
+    /// which covers its whole envelope), N.
+    fn force_within_n(
+        &self,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+        battery_w: f64,
+        covered: bool,
+    ) -> f64;
+
+    /// The same in gear `gear`, N; `None` when there is no such gear
+    /// (default: one gear with the best force).
+    fn force_in_gear_within_n(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+        battery_w: f64,
+        covered: bool,
+    ) -> Option<f64> {
+        (gear == 0).then(|| self.force_within_n(speed_mps, wheel_radius_m, battery_w, covered))
+    }
+}
+
+/// The powertrain's forces with the battery power computed once; what does
+/// not depend on it, its own.
+impl<P: WithinPower> Traction for AtFullLoad<'_, P> {
+    fn max_tractive_force_n(&self, speed_mps: f64, wheel_radius_m: f64) -> f64 {
+        self.powertrain
+            .force_within_n(speed_mps, wheel_radius_m, self.battery_w, self.covered)
+    }
+
+    fn sustained_tractive_force_n(
+        &self,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+        duration_s: f64,
+    ) -> f64 {
+        self.powertrain
+            .sustained_tractive_force_n(speed_mps, wheel_radius_m, duration_s)
+    }
+
+    fn speed_limit_mps(&self, wheel_radius_m: f64) -> f64 {
+        self.powertrain.speed_limit_mps(wheel_radius_m)
+    }
+
+    fn max_tractive_force_in_gear_n(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        wheel_radius_m: f64,
+    ) -> Option<f64> {
+        let (battery_w, covered) = (self.battery_w, self.covered);
+        self.powertrain
+            .force_in_gear_within_n(gear, speed_mps, wheel_radius_m, battery_w, covered)
+    }
+}
+
+/// What `battery` gives its motor at full load: its discharge limit at the
+/// top of `window` after the accessory load `accessory_w`, W.
+pub fn wot_battery_w(battery: &impl Battery, window: SocWindow, accessory_w: f64) -> f64 {
+    battery.max_discharge_power_w(window.max) - accessory_w
 }
 
 /// A step's demand at the wheels.

@@ -26,15 +26,14 @@ use super::control::{
 };
 use super::conventional::default_launch_speed_radps;
 use super::{
-    run_steps, AtFullLoad, Control, CsKnob, CycleTotals, ElectricalSettings, HybridSetup, Machine,
-    Mode, Pass, Powertrain, PowertrainMasses, StepLosses, StepOutcome, StepRecord, StepServer,
-    Storage, TraceColumns, Traction, TractionVisitor, WheelDemand,
+    run_steps, wot_battery_w, AtFullLoad, Control, CsKnob, CycleTotals, ElectricalSettings,
+    HybridSetup, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepLosses, StepOutcome,
+    StepRecord, StepServer, Storage, TraceColumns, Traction, TractionVisitor, WheelDemand,
+    WithinPower,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
-use crate::components::motor::{
-    covers_envelope, full_load_torque_nm, Motor, MotorModel, MotorVisitor,
-};
+use crate::components::motor::{full_load_torque_nm, Motor, MotorModel, MotorVisitor};
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, EngineMap, MotorMap};
 use crate::kinematics::{Step, StepKind};
@@ -259,12 +258,6 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         (0..self.gearbox.gear_count())
             .map(|gear| self.gear_force_n(gear, speed_mps, r_w, motor_electrical_w, covered))
             .fold(0.0, f64::max)
-    }
-
-    /// What the battery gives the motor at full load: its discharge limit at
-    /// the top of the window after the accessory load, W.
-    fn wot_battery_w(&self) -> f64 {
-        self.battery.max_discharge_power_w(self.window.max) - self.electrical.accessory_w
     }
 
     /// Both machines at full load in `gear`, the motor within
@@ -511,7 +504,12 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
     /// ω_launch in first gear below it; motor within the battery's discharge
     /// limit at the top of the window).
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        self.full_load_force_n(speed_mps, r_w, self.wot_battery_w(), false)
+        self.full_load_force_n(
+            speed_mps,
+            r_w,
+            wot_battery_w(&self.battery, self.window, self.electrical.accessory_w),
+            false,
+        )
     }
 
     /// The engine's full load plus what the usable window supplies over `duration_s`.
@@ -532,43 +530,37 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction for Parallel<E, 
     }
 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
-        (gear < self.gearbox.gear_count())
-            .then(|| self.gear_force_n(gear, speed_mps, r_w, self.wot_battery_w(), false))
+        let battery_w = wot_battery_w(&self.battery, self.window, self.electrical.accessory_w);
+        self.force_in_gear_within_n(gear, speed_mps, r_w, battery_w, false)
     }
 
     fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
-        let battery_w = self.wot_battery_w();
-        visitor.visit(&AtFullLoad {
-            powertrain: self,
-            battery_w,
-            covered: covers_envelope(&self.motor, battery_w),
-        })
+        let accessory_w = self.electrical.accessory_w;
+        visitor.visit(&AtFullLoad::new(
+            self,
+            &self.motor,
+            &self.battery,
+            self.window,
+            accessory_w,
+        ))
     }
 }
 
-/// Both machines at full load, the motor within the battery power computed
-/// once.
-impl<E: Engine, M: Motor, B: Battery, T: Transmission> Traction
-    for AtFullLoad<'_, Parallel<E, M, B, T>>
-{
-    fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        self.powertrain
-            .full_load_force_n(speed_mps, r_w, self.battery_w, self.covered)
+/// Both machines at full load, the motor within the battery power.
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> WithinPower for Parallel<E, M, B, T> {
+    fn force_within_n(&self, speed_mps: f64, r_w: f64, battery_w: f64, covered: bool) -> f64 {
+        self.full_load_force_n(speed_mps, r_w, battery_w, covered)
     }
 
-    fn sustained_tractive_force_n(&self, speed_mps: f64, r_w: f64, duration_s: f64) -> f64 {
-        self.powertrain
-            .sustained_tractive_force_n(speed_mps, r_w, duration_s)
-    }
-
-    fn speed_limit_mps(&self, r_w: f64) -> f64 {
-        self.powertrain.speed_limit_mps(r_w)
-    }
-
-    fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
-        (gear < self.powertrain.gearbox.gear_count()).then(|| {
-            self.powertrain
-                .gear_force_n(gear, speed_mps, r_w, self.battery_w, self.covered)
-        })
+    fn force_in_gear_within_n(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        r_w: f64,
+        battery_w: f64,
+        covered: bool,
+    ) -> Option<f64> {
+        (gear < self.gearbox.gear_count())
+            .then(|| self.gear_force_n(gear, speed_mps, r_w, battery_w, covered))
     }
 }

@@ -229,6 +229,14 @@ pub struct PackElectrical {
     pub r_discharge_ohm: f64,
 }
 
+/// Chemical over terminal power of a Rint battery at x = R·P/V_oc² (x < ¼):
+/// c(x) = 2/(1 + √(1 − 4x)) = 1 + x + 2x² + 5x³ + … (what
+/// [`PackElectrical::chemical_w`] is over its terminal power).
+#[inline]
+pub fn chemical_per_terminal(x: f64) -> f64 {
+    2.0 / (1.0 + (1.0 - 4.0 * x).sqrt())
+}
+
 impl PackElectrical {
     /// Chemical power V_oc·I for terminal power `terminal_w` (> 0 discharge)
     /// under the Rint model, W: V_oc·2P/(V_oc + √(V_oc² − 4RP)), R the

@@ -252,7 +252,7 @@ impl<'a> PassModel<'a> {
         if !self.tail_bounded(&at) {
             return Prediction::Nothing;
         }
-        Prediction::Whole(self.with_battery(&self.recorded, &at))
+        Prediction::Whole(with_battery(&self.recorded, &at))
     }
 
     /// The pass followed up to the start of recorded bin `index`, where the
@@ -260,10 +260,10 @@ impl<'a> PassModel<'a> {
     /// tail is not bounded.
     fn until(&self, index: usize, at: &Position) -> Prediction {
         match self.starts.get(index) {
-            Some(&(first_step, before)) if index > 0 && first_step > 0 && self.tail_bounded(at) => {
+            Some(&(first_step, before)) if first_step > 0 && self.tail_bounded(at) => {
                 Prediction::Until {
                     first_step,
-                    totals: self.with_battery(&before, at),
+                    totals: with_battery(&before, at),
                 }
             }
             _ => Prediction::Nothing,
@@ -277,17 +277,6 @@ impl<'a> PassModel<'a> {
         // κ over a bin lies between its ends (1 % margin).
         let kappa_max = at.kappa_max.map(|k| 1.01 * k);
         self.whole.tail_bound_j(kappa_max) <= SERIES_TAIL * at.chemical_j.abs()
-    }
-
-    /// The recorded sums `recorded` with the battery's figures where the
-    /// model stands `at`.
-    fn with_battery(&self, recorded: &CycleTotals, at: &Position) -> CycleTotals {
-        CycleTotals {
-            soc_end: at.soc,
-            chemical_j: at.chemical_j,
-            battery_loss_j: at.chemical_j - recorded.terminal_j,
-            ..*recorded
-        }
     }
 
     /// Whether every SOC `bin` may pass from `at` lies on `at`'s piece.
@@ -404,5 +393,16 @@ impl<'a> PassModel<'a> {
             && bin.peak_discharge_w <= usable * limits_w.0
             && bin.peak_charge_w <= usable * limits_w.1;
         clear.then_some(())
+    }
+}
+
+/// The recorded sums `recorded` with the battery's figures where the
+/// model stands `at`.
+fn with_battery(recorded: &CycleTotals, at: &Position) -> CycleTotals {
+    CycleTotals {
+        soc_end: at.soc,
+        chemical_j: at.chemical_j,
+        battery_loss_j: at.chemical_j - recorded.terminal_j,
+        ..*recorded
     }
 }

@@ -3,6 +3,7 @@
 //! where in the bin the loss falls, the squared SOC steps, the SOC
 //! excursions and the peak powers.
 
+use crate::components::battery::chemical_per_terminal;
 use crate::components::CycleForces;
 use crate::powertrain::{CycleTotals, StepRecord};
 
@@ -30,13 +31,6 @@ fn series(moments: &[f64; MOMENTS], k: f64) -> f64 {
         sum = sum * k + CATALAN_NUMBERS[j + 1] * moments[j];
     }
     sum
-}
-
-/// Chemical over terminal power of a Rint battery, c(x) = 2/(1 + √(1 − 4x))
-/// at x = κP (x < ¼).
-#[inline]
-fn chemical_per_terminal(x: f64) -> f64 {
-    2.0 / (1.0 + (1.0 - 4.0 * x).sqrt())
 }
 
 /// What the battery saw in one bin of a recorded pass.
@@ -258,8 +252,7 @@ impl PassRecorder {
     pub fn observe(&mut self, record: &StepRecord<'_>) {
         let battery = &record.outcome.battery;
         let after = battery.soc_after;
-        let bin = self.bin.min(RECORDED_BINS - 1);
-        self.bins[bin].add(self.soc, after, battery.terminal_power_w, record.step.dt_s);
+        self.bins[self.bin].add(self.soc, after, battery.terminal_power_w, record.step.dt_s);
         self.soc = after;
         self.seen += 1;
         // The bins starting at the next step (more than one when some are

@@ -8,7 +8,7 @@ use std::path::Path;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use pevsize::components::CycleForces;
 use pevsize::powertrain::control::Minimiser;
-use pevsize::powertrain::{AnyPowertrain, Control, Pass, Powertrain, Stop};
+use pevsize::powertrain::{AnyPowertrain, Control, Powertrain};
 use pevsize::procedure::PreparedCycle;
 use pevsize::sim::wheels::WheelSums;
 use pevsize::Vehicle;
@@ -27,18 +27,6 @@ fn cycles(vehicle: &Vehicle) -> Vec<PreparedCycle> {
     vehicle.procedure.prepare(sim.scheme, sim.dt_s).unwrap()
 }
 
-fn pass(vehicle: &Vehicle, soc_start: f64, control: Control) -> Pass {
-    Pass {
-        mass_kg: vehicle.test_mass_kg(),
-        wheel_radius_m: vehicle.glider.wheel_radius_m,
-        soc_start,
-        engine_on: false,
-        stop: Stop::Never,
-        control,
-        first_step: 0,
-    }
-}
-
 fn prepared(vehicle: &Vehicle) -> Vec<CycleForces> {
     cycles(vehicle)
         .into_iter()
@@ -54,7 +42,7 @@ fn design_point(c: &mut Criterion) {
     let Some(AnyPowertrain::Conventional(conventional)) = &hrv.powertrain else {
         unreachable!()
     };
-    let hrv_pass = pass(&hrv, 0.0, Control::Default);
+    let hrv_pass = hrv.pass(0.0, Control::Default);
 
     let mut per_step = c.benchmark_group("per_step");
     per_step.throughput(Throughput::Elements(steps as u64));
@@ -95,7 +83,7 @@ fn design_point(c: &mut Criterion) {
     let Some(AnyPowertrain::Electric(electric)) = &bev.powertrain else {
         unreachable!()
     };
-    let bev_pass = pass(&bev, electric.window.max, Control::Default);
+    let bev_pass = bev.pass(electric.window.max, Control::Default);
     per_step.bench_function("electric_bev", |b| {
         b.iter(|| {
             bev_forces
@@ -117,7 +105,7 @@ fn design_point(c: &mut Criterion) {
         factor: 2.5,
         minimiser: Minimiser::FewCandidates,
     };
-    let phev_pass = pass(&phev, hybrid.hybrid.cs_soc_target, control);
+    let phev_pass = phev.pass(hybrid.hybrid.cs_soc_target, control);
     per_step.bench_function("hybrid_phev_ecms_cs", |b| {
         b.iter(|| {
             phev_forces

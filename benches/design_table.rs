@@ -12,7 +12,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use pevsize::components::CycleForces;
-use pevsize::powertrain::{Control, Pass, Powertrain, Stop};
+use pevsize::powertrain::{Control, Powertrain};
 use pevsize::procedure::PreparedCycle;
 use pevsize::sim::wheels::WheelSums;
 use pevsize::vehicle::Depletion;
@@ -75,15 +75,7 @@ fn per_step_ns(vehicle: &Vehicle, soc_start: f64, control: Control) -> f64 {
     let powertrain = vehicle.powertrain.as_ref().unwrap();
     let forces = forces(vehicle);
     let steps: usize = forces.iter().map(|f| f.terms().len()).sum();
-    let pass = Pass {
-        mass_kg: vehicle.test_mass_kg(),
-        wheel_radius_m: vehicle.glider.wheel_radius_m,
-        soc_start,
-        engine_on: false,
-        stop: Stop::Never,
-        control,
-        first_step: 0,
-    };
+    let pass = vehicle.pass(soc_start, control);
     let t = best_time_s(|| {
         forces
             .iter()

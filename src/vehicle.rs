@@ -16,7 +16,7 @@ use crate::components::transmission::Shift;
 use crate::components::Glider;
 use crate::error::Result;
 use crate::kinematics::Scheme;
-use crate::powertrain::{AnyPowertrain, ConventionalControl, Powertrain};
+use crate::powertrain::{AnyPowertrain, Control, ConventionalControl, Pass, Powertrain};
 use crate::procedure::Procedure;
 use crate::requirement::{ecocar_requirements, EcocarTargets, Requirement};
 use crate::units::{MPS_PER_MPH, RADPS_PER_RPM};
@@ -304,6 +304,17 @@ impl<P: Powertrain> Vehicle<P> {
             },
             extra_mass_kg: 0.0,
         }
+    }
+
+    /// A pass of this vehicle over a whole cycle at test mass from
+    /// `soc_start` under `control` ([`Pass::new`]).
+    pub fn pass(&self, soc_start: f64, control: Control) -> Pass {
+        Pass::new(
+            self.test_mass_kg(),
+            self.glider.wheel_radius_m,
+            soc_start,
+            control,
+        )
     }
 
     /// Test mass (docs/model.md §8), kg.

@@ -375,6 +375,23 @@ pub struct Pass {
     pub first_step: usize,
 }
 
+impl Pass {
+    /// A pass over the whole cycle at test mass `mass_kg` on wheels of
+    /// radius `wheel_radius_m` (m) from `soc_start` under `control`: the
+    /// engine off before it, no stop.
+    pub fn new(mass_kg: f64, wheel_radius_m: f64, soc_start: f64, control: Control) -> Self {
+        Pass {
+            mass_kg,
+            wheel_radius_m,
+            soc_start,
+            engine_on: false,
+            stop: Stop::Never,
+            control,
+            first_step: 0,
+        }
+    }
+}
+
 /// Steps at which the powertrain could not follow the trace.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[non_exhaustive]

@@ -11,7 +11,7 @@ use crate::components::CycleForces;
 use crate::error::{Error, Result};
 use crate::kinematics::Scheme;
 use crate::powertrain::control::Minimiser;
-use crate::powertrain::{Control, Pass, Powertrain, Stop, Storage, TraceMisses};
+use crate::powertrain::{Control, Pass, Powertrain, Storage, TraceMisses};
 use crate::procedure::{weighted_range, weighted_sum, PreparedCycle};
 use crate::requirement::RequirementCheck;
 use crate::sim::depletion::{PassRecorder, RecordedPass};
@@ -299,15 +299,7 @@ pub fn default_pass<P: Powertrain>(vehicle: &Vehicle<P>, pt: &P) -> Pass {
         (None, Some(s)) => s.window.max,
         (None, None) => 0.0,
     };
-    Pass {
-        mass_kg: vehicle.test_mass_kg(),
-        wheel_radius_m: vehicle.glider.wheel_radius_m,
-        soc_start,
-        engine_on: false,
-        stop: Stop::Never,
-        control: Control::Default,
-        first_step: 0,
-    }
+    vehicle.pass(soc_start, Control::Default)
 }
 
 fn conventional_cycle<P: Powertrain>(

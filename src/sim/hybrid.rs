@@ -105,13 +105,8 @@ pub fn cd_run(
         return Ok(cd);
     };
     let pass = Pass {
-        mass_kg,
-        wheel_radius_m: r_w,
-        soc_start: storage.window.max,
-        engine_on: false,
         stop: Stop::AtSoc(setup.cs_soc_target),
-        control: Control::ChargeDepleting,
-        first_step: 0,
+        ..Pass::new(mass_kg, r_w, storage.window.max, Control::ChargeDepleting)
     };
     let mut first_start = None;
     let take = |t: &CycleTotals| {
@@ -159,16 +154,7 @@ pub fn cs_run(
     let (setup, storage) = hybrid_of(pt)?;
     let run_at = |x: f64| {
         let (soc_start, control) = setup.cs_start(x, storage.window, minimiser);
-        let pass = Pass {
-            mass_kg,
-            wheel_radius_m: r_w,
-            soc_start,
-            engine_on: false,
-            stop: Stop::Never,
-            control,
-            first_step: 0,
-        };
-        pt.run_pass(forces, &pass, |_| {})
+        pt.run_pass(forces, &Pass::new(mass_kg, r_w, soc_start, control), |_| {})
     };
     Some(super::balance::balance(run_at, &setup, setup.base_factor))
 }

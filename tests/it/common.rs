@@ -135,15 +135,7 @@ pub fn pass(
     soc_start: f64,
     control: pevsize::powertrain::Control,
 ) -> pevsize::powertrain::Pass {
-    pevsize::powertrain::Pass {
-        mass_kg: car.test_mass_kg(),
-        wheel_radius_m: car.glider.wheel_radius_m,
-        soc_start,
-        engine_on: false,
-        stop: pevsize::powertrain::Stop::Never,
-        control,
-        first_step: 0,
-    }
+    car.pass(soc_start, control)
 }
 
 /// A vehicle file in `dir` extending a shipped one with a `[sweep]` table.

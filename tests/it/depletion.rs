@@ -88,13 +88,8 @@ fn depletion_runs(file: &str, method: Depletion) -> Vec<Run> {
         }
     };
     let pass = Pass {
-        mass_kg: car.test_mass_kg(),
-        wheel_radius_m: car.glider.wheel_radius_m,
-        soc_start: storage.window.max,
-        engine_on: false,
         stop,
-        control,
-        first_step: 0,
+        ..car.pass(storage.window.max, control)
     };
     let sim = &car.simulation;
     let cycles = car.procedure.prepare(sim.scheme, sim.dt_s).unwrap();
@@ -244,13 +239,8 @@ fn a_range_run_ends_where_the_soc_reaches_the_window_bottom() {
         let pt = car.powertrain.as_ref().unwrap();
         let soc_min = pt.storage().unwrap().window.min;
         let pass = Pass {
-            mass_kg: car.test_mass_kg(),
-            wheel_radius_m: car.glider.wheel_radius_m,
-            soc_start: pt.storage().unwrap().window.max,
-            engine_on: false,
             stop: Stop::Range { soc_min },
-            control: Control::Default,
-            first_step: 0,
+            ..car.pass(pt.storage().unwrap().window.max, Control::Default)
         };
         let sim = &car.simulation;
         for cycle in car.procedure.prepare(sim.scheme, sim.dt_s).unwrap() {
@@ -332,15 +322,7 @@ fn a_pass_split_at_a_step_sums_as_the_whole_pass() {
         let sim = &car.simulation;
         for cycle in car.procedure.prepare(sim.scheme, sim.dt_s).unwrap() {
             let forces = CycleForces::new(cycle.kinematics.clone(), &car.glider);
-            let pass = Pass {
-                mass_kg: car.test_mass_kg(),
-                wheel_radius_m: car.glider.wheel_radius_m,
-                soc_start: 0.8,
-                engine_on: false,
-                stop: Stop::Never,
-                control,
-                first_step: 0,
-            };
+            let pass = car.pass(0.8, control);
             let steps = forces.kinematics().steps().len();
             for split in [1, steps / 3, steps / 2, steps - 1] {
                 let mut before = None;

@@ -9,7 +9,7 @@ use pevsize::components::Glider;
 use pevsize::kinematics::{Step, StepKind};
 use pevsize::powertrain::{
     run_steps, Control, Conventional, ConventionalControl, CycleTotals, Machine, Mode, Pass,
-    Powertrain, PowertrainMasses, StepOutcome, StepRecord, StepServer, Stop, Storage, TraceColumns,
+    Powertrain, PowertrainMasses, StepOutcome, StepRecord, StepServer, Storage, TraceColumns,
     Traction, WheelDemand,
 };
 use pevsize::sweep::{DesignProblem, DesignSpace, Goals};
@@ -90,15 +90,7 @@ fn toy_conventional(efficiency: f64) -> Conventional<ConstantEfficiencyEngine> {
 }
 
 fn pass_of<P: Powertrain>(car: &Vehicle<P>) -> Pass {
-    Pass {
-        mass_kg: car.test_mass_kg(),
-        wheel_radius_m: car.glider.wheel_radius_m,
-        soc_start: 0.0,
-        engine_on: false,
-        stop: Stop::Never,
-        control: Control::Default,
-        first_step: 0,
-    }
+    car.pass(0.0, Control::Default)
 }
 
 #[test]

@@ -145,7 +145,7 @@ fn check_losses_not_negative(p_loss_pa: &Polynomial, max_rotor_speed_mps: f64) -
 impl Motor for WillansMotor {
     type AtSpeed<'a> = MotorSpeedLine;
 
-    #[inline]
+    #[inline(always)]
     fn at_speed(&self, speed_radps: f64) -> MotorSpeedLine {
         let (e, p_loss_pa) = self.coefficients_at(speed_radps);
         MotorSpeedLine {

@@ -61,7 +61,7 @@ impl<EA: EngineAtSpeed, MA: MotorAtSpeed> SplitConfig for GearState<EA, MA> {
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
     /// Gear `gear` for `demand` with the pack in state `pack` (`None` when
     /// its input speed is above the motor's maximum).
-    #[inline]
+    #[inline(always)]
     pub(super) fn config(
         &self,
         gear: usize,
@@ -133,7 +133,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
         self.gearbox.gear_count()
     }
 
-    #[inline]
+    #[inline(always)]
     fn config(
         &self,
         index: usize,

@@ -75,6 +75,15 @@ pub trait Engine {
         false
     }
 
+    /// Whether, at any one brake power, the fuel power is quasi-convex in
+    /// speed between idle and redline (it never rises and then falls): a
+    /// gear choice that prices speeds upwards may then stop at the first
+    /// one that [`Engine::fuel_exceeds`] the best so far, as no faster one
+    /// could undercut it. The default never says so.
+    fn fuel_quasiconvex_in_speed(&self) -> bool {
+        false
+    }
+
     /// Calls `visitor` with the concrete engine: itself, or the model an
     /// enum of models holds (so that a cycle pass dispatches on the model
     /// once, not on every query).
@@ -143,6 +152,10 @@ impl<E: Engine> Engine for &E {
     #[inline(always)]
     fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
         (**self).fuel_exceeds(speed_radps, brake_w, limit_w)
+    }
+
+    fn fuel_quasiconvex_in_speed(&self) -> bool {
+        (**self).fuel_quasiconvex_in_speed()
     }
 
     fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {
@@ -418,6 +431,10 @@ impl Engine for EngineModel {
     #[inline(always)]
     fn fuel_exceeds(&self, speed_radps: f64, brake_w: f64, limit_w: f64) -> bool {
         each_model!(EngineModel, self, e => e.fuel_exceeds(speed_radps, brake_w, limit_w))
+    }
+
+    fn fuel_quasiconvex_in_speed(&self) -> bool {
+        each_model!(EngineModel, self, e => e.fuel_quasiconvex_in_speed())
     }
 
     fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {

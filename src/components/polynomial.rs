@@ -52,6 +52,33 @@ impl Polynomial {
         &self.coefficients
     }
 
+    /// The derivative p′(x) (the constant 0 for a constant).
+    pub fn derivative(&self) -> Polynomial {
+        let coefficients: Vec<f64> = self
+            .coefficients
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(power, c)| power as f64 * c)
+            .collect();
+        Polynomial {
+            coefficients: if coefficients.is_empty() {
+                vec![0.0]
+            } else {
+                coefficients
+            },
+        }
+    }
+
+    /// x·p(x).
+    pub fn times_x(&self) -> Polynomial {
+        Polynomial {
+            coefficients: std::iter::once(0.0)
+                .chain(self.coefficients.iter().copied())
+                .collect(),
+        }
+    }
+
     /// Bounds (lowest, highest) that hold the polynomial's values for every
     /// x in [`lo`, `hi`] (0 ≤ lo ≤ hi): interval Horner on 64 equal pieces,
     /// widened for rounding. Rigorous, and close for smooth fits.
@@ -115,6 +142,20 @@ mod tests {
         let constant = Polynomial::new("c", vec![2.5]).unwrap();
         let (low, high) = constant.bounds_on(0.0, 10.0);
         assert!(low <= 2.5 && 2.5 <= high && high - low < 1e-9);
+    }
+
+    #[test]
+    fn derivative_and_times_x_are_the_calculus_ones() {
+        let p = Polynomial::new("p", vec![1.0, -2.0, 0.5, 4.0]).unwrap();
+        assert_eq!(p.derivative().coefficients(), &[-2.0, 1.0, 12.0]);
+        assert_eq!(
+            p.derivative().derivative().derivative().coefficients(),
+            &[24.0]
+        );
+        assert_eq!(p.times_x().coefficients(), &[0.0, 1.0, -2.0, 0.5, 4.0]);
+        let constant = Polynomial::new("c", vec![7.0]).unwrap();
+        assert_eq!(constant.derivative().coefficients(), &[0.0]);
+        assert_eq!(constant.derivative().derivative().eval(3.0), 0.0);
     }
 
     #[test]

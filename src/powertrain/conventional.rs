@@ -167,9 +167,11 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
     /// power `accessory_w` among `gears` (ties: the lower gear), or `None` when
     /// no gear can deliver it.
     ///
-    /// The gears are priced from the highest down, and a gear that
-    /// [`Engine::fuel_exceeds`] the best fuel so far is not evaluated: it
-    /// could not be chosen.
+    /// The gears are priced from the highest down (speeds upwards), and a
+    /// gear that [`Engine::fuel_exceeds`] the best fuel so far is not
+    /// evaluated: it could not be chosen. Where the engine's fuel is
+    /// [quasi-convex in speed](Engine::fuel_quasiconvex_in_speed), no lower
+    /// gear could be either, and the pricing stops there.
     fn drive(
         &self,
         gears: std::ops::Range<usize>,
@@ -190,6 +192,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         );
         let min_radps = self.locked_floor_radps(floor);
         let max_radps = self.engine.max_speed_radps();
+        let stop_at_dearer = self.engine.fuel_quasiconvex_in_speed();
         for gear in locked.rev() {
             let lock = self.gearbox.ratio(gear) * scales.wheel_speed_radps;
             if !(lock >= min_radps && lock <= max_radps) {
@@ -200,6 +203,9 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
             let accessory_nm = scales.accessory_nm_per_ratio * inverse_ratio;
             let brake_w = (clutch_nm + accessory_nm) * lock;
             if best.is_some_and(|b| self.engine.fuel_exceeds(lock, brake_w, b.fuel_w)) {
+                if stop_at_dearer {
+                    break;
+                }
                 continue;
             }
             let point = self.engine.at_speed(lock);

@@ -1,6 +1,7 @@
 //! The conventional HR-V (docs/model.md §5–§9, §18): golden values, closed-form
 //! and energy-balance checks, scaling and bad inputs.
 
+use pevsize::components::engine::{Engine, EngineModel, EnginePeaks, WillansEngine};
 use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain};
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
@@ -557,4 +558,99 @@ fn a_speed_the_car_cannot_reach_has_no_gradeability_and_fails_the_grade_requirem
         .unwrap()
         .1;
     assert!(!grade.pass && grade.value.is_none(), "{grade:?}");
+}
+
+/// A Willans engine without its fuel test: the gear choice prices every
+/// gear in the speed window (the oracle of the skip and the stop).
+struct EveryGear(WillansEngine);
+
+impl Engine for EveryGear {
+    type AtSpeed<'a> = <WillansEngine as Engine>::AtSpeed<'a>;
+
+    fn at_speed(&self, speed_radps: f64) -> Self::AtSpeed<'_> {
+        self.0.at_speed(speed_radps)
+    }
+    fn idle_speed_radps(&self) -> f64 {
+        self.0.idle_speed_radps()
+    }
+    fn max_speed_radps(&self) -> f64 {
+        self.0.max_speed_radps()
+    }
+    fn mass_kg(&self) -> f64 {
+        self.0.mass_kg()
+    }
+    fn peaks(&self) -> EnginePeaks {
+        self.0.peaks()
+    }
+}
+
+/// Asserts every cycle of `car` sums to the bit as with every gear priced;
+/// whether its engine lets the pricing stop at the first dearer gear.
+fn prices_as_every_gear(what: &str, car: &Vehicle) -> bool {
+    let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else {
+        panic!("{what}: conventional")
+    };
+    let EngineModel::Willans(engine) = &c.engine else {
+        panic!("{what}: a Willans engine")
+    };
+    let every_gear = Conventional::new(
+        EveryGear(engine.clone()),
+        c.gearbox.clone(),
+        c.accessory_w,
+        c.control,
+    )
+    .with_launch_speed_radps(c.launch_speed_radps);
+    for (cycle, forces) in crate::common::cycles(car)
+        .into_iter()
+        .zip(crate::common::forces(car))
+    {
+        let pass = pass(car, 0.0, Control::Default);
+        assert_eq!(
+            c.run_pass(&forces, &pass, |_| {}),
+            every_gear.run_pass(&forces, &pass, |_| {}),
+            "{what} {}",
+            cycle.name
+        );
+    }
+    engine.fuel_quasiconvex_in_speed()
+}
+
+#[test]
+fn the_gear_choice_prices_like_every_gear_on_the_shipped_cars() {
+    for file in [
+        "hrv.toml",
+        "hrv_r16a.toml",
+        "hrv_l13a.toml",
+        "hrv_study.toml",
+        "example_compact.toml",
+    ] {
+        let car = Vehicle::from_file(&vehicle(file)).unwrap();
+        let stops = prices_as_every_gear(file, &car);
+        if file == "hrv.toml" {
+            assert!(stops, "the R18A's fuel is quasi-convex in speed");
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(12))]
+
+    /// Engines whose e(c) or loss curvature has either sign: the ones
+    /// certified stop early, the others skip only, and all choose as
+    /// pricing every gear would.
+    #[test]
+    fn random_engines_price_like_every_gear(
+        e2 in -4e-4f64..2e-4,
+        p_loss2 in -0.007f64..0.02,
+        final_drive in 3.0f64..5.0,
+    ) {
+        let car = crate::common::variant(
+            "hrv.toml",
+            &format!(
+                "[engine]\ne = [0.361, 0.00999, {e2}]\np_loss_bar = [1.0409, 0.0926, {p_loss2}]\n\
+                 [transmission]\nfinal_drive = {final_drive}\n"
+            ),
+        );
+        prices_as_every_gear("variant", &car);
+    }
 }

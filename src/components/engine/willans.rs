@@ -40,6 +40,8 @@ pub struct WillansEngine {
     /// V_d/(4π): torque per mean effective pressure, N·m/Pa.
     torque_nm_per_pa: f64,
     peaks: EnginePeaks,
+    /// See [`WillansEngine::certify_quasiconvex`].
+    fuel_quasiconvex: bool,
 }
 
 /// Geometry and physical parameters of a Willans engine (SI).
@@ -99,8 +101,10 @@ impl WillansEngine {
             piston_m_per_rad: params.stroke_m / PI,
             torque_nm_per_pa: params.displacement_m3 / (4.0 * PI),
             peaks: EnginePeaks::default(),
+            fuel_quasiconvex: false,
         };
         engine.check_efficiency_polynomial()?;
+        engine.fuel_quasiconvex = engine.certify_quasiconvex();
         engine.peaks = find_peaks(&engine);
         if engine.peaks.torque_nm.is_nan() || engine.peaks.torque_nm <= 0.0 {
             return Err(Error::invalid(
@@ -113,6 +117,24 @@ impl WillansEngine {
 
     fn mean_piston_speed_mps(&self, speed_radps: f64) -> f64 {
         self.piston_m_per_rad * speed_radps
+    }
+
+    /// Whether the fuel power (P + P_loss(c))/e(c) at a fixed brake power P
+    /// is quasi-convex in speed over idle..redline. It is when, over that
+    /// range of c, e > 0 and e is concave and the loss power P_loss ∝
+    /// c·p_loss(c) is convex: then t·e − P_loss − P is concave for every
+    /// t ≥ 0, so each sublevel set {fuel ≤ t·…} is an interval. Checked
+    /// rigorously on the second derivatives ([`Polynomial::bounds_on`]).
+    fn certify_quasiconvex(&self) -> bool {
+        let (lo, hi) = (
+            self.mean_piston_speed_mps(self.idle_speed_radps),
+            self.mean_piston_speed_mps(self.max_speed_radps),
+        );
+        let e_curvature = self.e.derivative().derivative();
+        let loss_curvature = self.p_loss_pa.times_x().derivative().derivative();
+        self.e.bounds_on(lo, hi).0 > 0.0
+            && e_curvature.bounds_on(lo, hi).1 <= 0.0
+            && loss_curvature.bounds_on(lo, hi).0 >= 0.0
     }
 
     /// e in (0, 1) and p_loss ≥ 0 over [0, c_m,max]: then the brake
@@ -209,6 +231,10 @@ impl Engine for WillansEngine {
         (brake_w + loss_w) * (1.0 - FUEL_TEST_MARGIN) > limit_w * self.e.eval(c)
     }
 
+    fn fuel_quasiconvex_in_speed(&self) -> bool {
+        self.fuel_quasiconvex
+    }
+
     fn max_speed_radps(&self) -> f64 {
         self.max_speed_radps
     }
@@ -230,7 +256,11 @@ pub(crate) mod tests {
 
     /// The Honda R18A on the §5 reference coefficients.
     pub(crate) fn r18a() -> WillansEngine {
-        WillansEngine::new(WillansParams {
+        WillansEngine::new(r18a_params()).unwrap()
+    }
+
+    fn r18a_params() -> WillansParams {
+        WillansParams {
             displacement_m3: 1.799 * M3_PER_L,
             stroke_m: 0.0873,
             idle_speed_radps: 750.0 * RADPS_PER_RPM,
@@ -240,8 +270,7 @@ pub(crate) mod tests {
             e: Polynomial::new("e", vec![0.361, 0.00999, -0.00019]).unwrap(),
             p_loss_pa: Polynomial::new("p", vec![1.0409e5, 0.0926e5, 0.0049e5]).unwrap(),
             mass_kg: 101.0,
-        })
-        .unwrap()
+        }
     }
 
     fn rel(a: f64, b: f64) -> f64 {
@@ -268,6 +297,30 @@ pub(crate) mod tests {
                 proptest::prop_assert!(exceeds);
             }
         }
+    }
+
+    #[test]
+    fn the_r18a_fuel_is_quasi_convex_in_speed_and_a_convex_e_is_not_certified() {
+        let engine = r18a();
+        assert!(engine.fuel_quasiconvex_in_speed());
+        // At each brake power, fuel over an increasing speed triple never
+        // peaks in the middle.
+        for brake_kw in [1.0, 10.0, 40.0, 90.0] {
+            let fuel_w = |rpm: f64| {
+                let speed = rpm * RADPS_PER_RPM;
+                engine.at_speed(speed).fuel_power_w(brake_kw * 1e3 / speed)
+            };
+            for rpm in (800..6600).step_by(100).map(f64::from) {
+                let (a, b, c) = (fuel_w(rpm), fuel_w(rpm + 50.0), fuel_w(rpm + 100.0));
+                assert!(b <= a.max(c), "{brake_kw} kW at {rpm} rpm");
+            }
+        }
+        let convex = WillansEngine::new(WillansParams {
+            e: Polynomial::new("e", vec![0.30, -0.004, 0.0002]).unwrap(),
+            ..r18a_params()
+        })
+        .unwrap();
+        assert!(!convex.fuel_quasiconvex_in_speed());
     }
 
     #[test]

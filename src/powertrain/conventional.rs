@@ -171,7 +171,8 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
     /// gear that [`Engine::fuel_exceeds`] the best fuel so far is not
     /// evaluated: it could not be chosen. Where the engine's fuel is
     /// [quasi-convex in speed](Engine::fuel_quasiconvex_in_speed), no lower
-    /// gear could be either, and the pricing stops there.
+    /// gear could be either, first gear slipping included, and the pricing
+    /// stops there.
     fn drive(
         &self,
         gears: std::ops::Range<usize>,
@@ -193,6 +194,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         let min_radps = self.locked_floor_radps(floor);
         let max_radps = self.engine.max_speed_radps();
         let stop_at_dearer = self.engine.fuel_quasiconvex_in_speed();
+        let mut stopped = false;
         for gear in locked.rev() {
             let lock = self.gearbox.ratio(gear) * scales.wheel_speed_radps;
             if !(lock >= min_radps && lock <= max_radps) {
@@ -204,6 +206,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
             let brake_w = (clutch_nm + accessory_nm) * lock;
             if best.is_some_and(|b| self.engine.fuel_exceeds(lock, brake_w, b.fuel_w)) {
                 if stop_at_dearer {
+                    stopped = true;
                     break;
                 }
                 continue;
@@ -226,7 +229,9 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
                 },
             );
         }
-        if gears.start == 0 {
+        // First gear turns the engine faster still, at a brake power no
+        // lower (it slips): past a stop it cannot be cheaper either.
+        if gears.start == 0 && !stopped {
             if let Some(step) = self.launch_gear_step(force_n, accessory_w, speed_mps, r_w) {
                 keep_cheaper(&mut best, step);
             }
@@ -530,7 +535,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
 }
 
 impl<E: Engine, T: Transmission> StepServer for &Conventional<E, T> {
-    #[inline]
+    #[inline(always)]
     fn serve(
         &mut self,
         step: &Step,

@@ -132,7 +132,7 @@ fn crossing_share(before: f64, after: f64, stop: f64) -> f64 {
 
 impl CycleTotals {
     /// Adds a step (a `share` of it); `started` when the engine started in it.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn add(
         &mut self,
         record: &Served<'_>,

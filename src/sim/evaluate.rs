@@ -308,7 +308,14 @@ fn conventional_cycle<P: Powertrain>(
     forces: &CycleForces,
     phases: &mut PhaseSplit<'_>,
 ) -> CycleReport {
-    let t = pt.run_pass(forces, &default_pass(vehicle, pt), |r| phases.observe(r));
+    let pass = default_pass(vehicle, pt);
+    // Without phases to split, a no-op observer lets the cycle loop skip
+    // building each step's record (about 5 ns a step).
+    let t = if phases.is_empty() {
+        pt.run_pass(forces, &pass, |_| {})
+    } else {
+        pt.run_pass(forces, &pass, |r| phases.observe(r))
+    };
     let distance_m = forces.kinematics().distance_m();
     let fuel = vehicle.fuel.use_over(t.fuel_j, distance_m);
     let propulsion_s: f64 = t.gear_time_s.iter().sum();

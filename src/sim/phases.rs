@@ -76,6 +76,11 @@ impl<'a> PhaseSplit<'a> {
         }
     }
 
+    /// Whether the cycle has no phases to split (observing is then a no-op).
+    pub fn is_empty(&self) -> bool {
+        self.phases.is_empty()
+    }
+
     /// Takes the next step of the pass (all of it: a pass that runs the
     /// whole cycle).
     #[inline]

@@ -314,8 +314,9 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
     /// The best gear's full-load force at `speed_mps`, N: the maximum of
     /// [`Conventional::full_load_force_n`] over the gears, with two
     /// divisions per call instead of three per gear, and no gear evaluated
-    /// whose peak-torque force cannot beat the best so far.
-    #[inline]
+    /// whose peak-torque force cannot beat the best so far (nor any after
+    /// it: their ratios are lower).
+    #[inline(always)]
     fn best_full_load_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         let bound_nm = self.engine.peaks().torque_nm * (1.0 + 1e-9);
         let (inv_r, inv_v) = (1.0 / r_w, 1.0 / speed_mps);
@@ -324,8 +325,9 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         for gear in 0..self.gearbox.gear_count() {
             let ratio = self.gearbox.ratio(gear);
             let force_per_nm = ratio * eta * inv_r;
+            // The ratios fall gear by gear, and this bound with them.
             if bound_nm * force_per_nm <= best {
-                continue;
+                break;
             }
             let lock = ratio * speed_mps * inv_r;
             let slipping = gear == 0 && lock < self.launch_speed_radps;
@@ -341,7 +343,12 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
                 } else {
                     self.accessory_w * self.gearbox.inverse_ratio(gear) * r_w * inv_v
                 };
-                best = best.max((max_torque_nm - accessory_nm) * force_per_nm);
+                // `max` without its NaN handling (best is never NaN): one
+                // instruction on the step's critical path.
+                let force_n = (max_torque_nm - accessory_nm) * force_per_nm;
+                if force_n > best {
+                    best = force_n;
+                }
             }
         }
         best
@@ -706,6 +713,7 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// Best gear at full load ((T_max(ω_e) − P_acc/ω_e)·G·η/r_w, no floor);
     /// with `lowest` shift, the report's gear. First gear slips at ω_launch
     /// while its lock-up speed is below it.
+    #[inline(always)]
     fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
         match self.control.shift {
             Shift::Economy => self.best_full_load_force_n(speed_mps, r_w),

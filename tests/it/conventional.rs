@@ -2,7 +2,7 @@
 //! and energy-balance checks, scaling and bad inputs.
 
 use pevsize::components::engine::{Engine, EngineModel, EnginePeaks, WillansEngine};
-use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain};
+use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain, Traction};
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
@@ -652,5 +652,63 @@ proptest::proptest! {
             ),
         );
         prices_as_every_gear("variant", &car);
+    }
+}
+
+/// Asserts the best full-load force of `car` is, at every speed up to its
+/// limit, the most of its gears' full-load forces (and 0), to rounding.
+fn best_gear_at_full_load_is_the_strongest(what: &str, car: &Vehicle) {
+    let pt = car.powertrain.as_ref().unwrap();
+    let r_w = car.glider.wheel_radius_m;
+    let limit_mps = pt.speed_limit_mps(r_w);
+    let mut v = 0.05;
+    while v < limit_mps {
+        let strongest = (0..pt.gear_count())
+            .filter_map(|gear| pt.max_tractive_force_in_gear_n(gear, v, r_w))
+            .fold(0.0, f64::max);
+        let best = pt.max_tractive_force_n(v, r_w);
+        assert!(
+            (best - strongest).abs() <= 1e-12 * strongest.max(1.0),
+            "{what} at {v} m/s: best {best} N, strongest gear {strongest} N"
+        );
+        v += 0.1;
+    }
+}
+
+#[test]
+fn the_full_load_force_is_the_strongest_gears_on_the_shipped_cars() {
+    for file in [
+        "hrv.toml",
+        "hrv_r16a.toml",
+        "hrv_l13a.toml",
+        "example_compact.toml",
+    ] {
+        let car = Vehicle::from_file(&vehicle(file)).unwrap();
+        best_gear_at_full_load_is_the_strongest(file, &car);
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
+
+    #[test]
+    fn random_gearing_and_engines_take_the_strongest_gear_at_full_load(
+        e2 in -4e-4f64..2e-4,
+        p_loss2 in 0.0f64..0.02,
+        redline_rpm in 6000.0f64..9000.0,
+        final_drive in 2.5f64..6.0,
+        accessory_w in 0.0f64..20_000.0,
+    ) {
+        // Up to 9000 rpm and with steep losses the full-load power peaks
+        // below redline, where the fastest gear is not the strongest.
+        let car = crate::common::variant(
+            "hrv.toml",
+            &format!(
+                "[engine]\ne = [0.361, 0.00999, {e2}]\np_loss_bar = [1.0409, 0.0926, {p_loss2}]\n\
+                 redline_rpm = {redline_rpm}\naccessory_w = {accessory_w}\n\
+                 [transmission]\nfinal_drive = {final_drive}\n"
+            ),
+        );
+        best_gear_at_full_load_is_the_strongest("variant", &car);
     }
 }

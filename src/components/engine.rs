@@ -43,9 +43,17 @@ pub trait Engine {
     fn mass_kg(&self) -> f64;
 
     /// Peak power, torque and efficiency on the full-load curve (computed by
-    /// [`find_peaks`] unless the model caches them).
+    /// [`find_peaks`] on every call unless the model caches them: for maps
+    /// and reports, not hot paths).
     fn peaks(&self) -> EnginePeaks {
         find_peaks(self)
+    }
+
+    /// The full-load torque's peak, the part of [`Engine::peaks`] the cycle
+    /// and performance tests use (the models compute it once, when built,
+    /// by [`find_peak_torque`]).
+    fn peak_torque(&self) -> PeakTorque {
+        find_peak_torque(self)
     }
 
     /// Full-load torque at `speed_radps`, N·m (0 outside [ω_idle, ω_max]).
@@ -133,6 +141,11 @@ impl<E: Engine> Engine for &E {
     #[inline(always)]
     fn peaks(&self) -> EnginePeaks {
         (**self).peaks()
+    }
+
+    #[inline(always)]
+    fn peak_torque(&self) -> PeakTorque {
+        (**self).peak_torque()
     }
 
     #[inline(always)]
@@ -257,6 +270,30 @@ pub struct EnginePeaks {
     pub efficiency_torque_nm: f64,
 }
 
+/// The peak of a full-load torque curve.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
+pub struct PeakTorque {
+    /// Peak torque, N·m.
+    pub torque_nm: f64,
+    /// Its speed, rad/s.
+    pub speed_radps: f64,
+}
+
+/// Scans the full-load curve of `engine` on [ω_idle, ω_max] for its peak
+/// torque ([`argmax`]), as [`find_peaks`] does.
+pub fn find_peak_torque<E: Engine + ?Sized>(engine: &E) -> PeakTorque {
+    let speed_radps = argmax(
+        |w| engine.max_torque_nm(w),
+        engine.idle_speed_radps(),
+        engine.max_speed_radps(),
+    );
+    PeakTorque {
+        torque_nm: engine.max_torque_nm(speed_radps),
+        speed_radps,
+    }
+}
+
 /// Scans the full-load curve of `engine` on [ω_idle, ω_max] for peak power,
 /// torque and efficiency ([`argmax`] of each).
 pub fn find_peaks<E: Engine + ?Sized>(engine: &E) -> EnginePeaks {
@@ -267,14 +304,14 @@ pub fn find_peaks<E: Engine + ?Sized>(engine: &E) -> EnginePeaks {
         p.efficiency(p.max_torque_nm())
     };
     let (lo, hi) = (engine.idle_speed_radps(), engine.max_speed_radps());
-    let torque_speed_radps = argmax(torque, lo, hi);
+    let peak_torque = find_peak_torque(engine);
     let power_speed_radps = argmax(power, lo, hi);
     let efficiency_speed_radps = argmax(efficiency, lo, hi);
     EnginePeaks {
         power_w: power(power_speed_radps),
         power_speed_radps,
-        torque_nm: torque(torque_speed_radps),
-        torque_speed_radps,
+        torque_nm: peak_torque.torque_nm,
+        torque_speed_radps: peak_torque.speed_radps,
         efficiency: efficiency(efficiency_speed_radps),
         efficiency_speed_radps,
         efficiency_torque_nm: torque(efficiency_speed_radps),
@@ -421,6 +458,11 @@ impl Engine for EngineModel {
 
     fn peaks(&self) -> EnginePeaks {
         each_model!(EngineModel, self, e => e.peaks())
+    }
+
+    #[inline(always)]
+    fn peak_torque(&self) -> PeakTorque {
+        each_model!(EngineModel, self, e => e.peak_torque())
     }
 
     #[inline(always)]

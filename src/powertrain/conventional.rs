@@ -89,7 +89,7 @@ impl EngineStep {
 /// The clutch launch speed ω_launch of an engine unless one is given: its
 /// peak-torque speed, rad/s (docs/model.md §5, §6).
 pub fn default_launch_speed_radps(engine: &impl Engine) -> f64 {
-    engine.peaks().torque_speed_radps
+    engine.peak_torque().speed_radps
 }
 
 impl<E: Engine, T> Conventional<E, T> {
@@ -318,7 +318,7 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
     /// it: their ratios are lower).
     #[inline(always)]
     fn best_full_load_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
-        let bound_nm = self.engine.peaks().torque_nm * (1.0 + 1e-9);
+        let bound_nm = self.engine.peak_torque().torque_nm * (1.0 + 1e-9);
         let (inv_r, inv_v) = (1.0 / r_w, 1.0 / speed_mps);
         let eta = self.gearbox.efficiency();
         let mut best: f64 = 0.0;

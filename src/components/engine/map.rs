@@ -20,7 +20,7 @@
 //! searches the split instead. Reading map files is the loader's job
 //! (`config`): this type takes the tables in SI units.
 
-use super::{find_peaks, Engine, EngineAtSpeed, EnginePeaks};
+use super::{find_peak_torque, Engine, EngineAtSpeed, PeakTorque};
 use crate::error::{require_positive, Error, Result};
 use crate::table::{Segment, Table1D, Table2D};
 use crate::units::rpm_of as rpm;
@@ -63,7 +63,7 @@ pub struct MapEngine {
     reference_torque_per_torque: f64,
     /// P_f/P_f,ref = (V/V_ref)·(S_ref/S).
     power_per_reference_power: f64,
-    peaks: EnginePeaks,
+    peak_torque: PeakTorque,
 }
 
 /// A map engine at one crank speed. Kept as small as a Willans point (the
@@ -109,12 +109,12 @@ impl MapEngine {
             idle_speed_radps: params.idle_speed_radps,
             max_speed_radps: params.max_speed_radps,
             mass_kg: params.mass_kg,
-            peaks: EnginePeaks::default(),
+            peak_torque: PeakTorque::default(),
         };
         engine.check_speed_range()?;
         engine.check_fuel()?;
-        engine.peaks = find_peaks(&engine);
-        if engine.peaks.torque_nm.is_nan() || engine.peaks.torque_nm <= 0.0 {
+        engine.peak_torque = find_peak_torque(&engine);
+        if engine.peak_torque.torque_nm.is_nan() || engine.peak_torque.torque_nm <= 0.0 {
             return Err(Error::invalid(
                 "engine.full_load",
                 "the full-load torque is not positive anywhere between idle and redline",
@@ -322,8 +322,8 @@ impl Engine for MapEngine {
         self.mass_kg
     }
 
-    fn peaks(&self) -> EnginePeaks {
-        self.peaks
+    fn peak_torque(&self) -> PeakTorque {
+        self.peak_torque
     }
 }
 

@@ -18,7 +18,7 @@
 
 use std::f64::consts::PI;
 
-use super::{find_peaks, Engine, EnginePeaks, SpeedPoint, FUEL_TEST_MARGIN};
+use super::{find_peak_torque, Engine, PeakTorque, SpeedPoint, FUEL_TEST_MARGIN};
 use crate::components::polynomial::Polynomial;
 use crate::error::{require_positive, Error, Result};
 use crate::units::{PA_PER_BAR, RADPS_PER_RPM};
@@ -39,7 +39,7 @@ pub struct WillansEngine {
     piston_m_per_rad: f64,
     /// V_d/(4π): torque per mean effective pressure, N·m/Pa.
     torque_nm_per_pa: f64,
-    peaks: EnginePeaks,
+    peak_torque: PeakTorque,
     /// See [`WillansEngine::certify_quasiconvex`].
     fuel_quasiconvex: bool,
 }
@@ -100,13 +100,13 @@ impl WillansEngine {
             mass_kg: params.mass_kg,
             piston_m_per_rad: params.stroke_m / PI,
             torque_nm_per_pa: params.displacement_m3 / (4.0 * PI),
-            peaks: EnginePeaks::default(),
+            peak_torque: PeakTorque::default(),
             fuel_quasiconvex: false,
         };
         engine.check_efficiency_polynomial()?;
         engine.fuel_quasiconvex = engine.certify_quasiconvex();
-        engine.peaks = find_peaks(&engine);
-        if engine.peaks.torque_nm.is_nan() || engine.peaks.torque_nm <= 0.0 {
+        engine.peak_torque = find_peak_torque(&engine);
+        if engine.peak_torque.torque_nm.is_nan() || engine.peak_torque.torque_nm <= 0.0 {
             return Err(Error::invalid(
                 "engine.pma_max_bar",
                 "the full-load torque is not positive anywhere between idle and redline",
@@ -243,8 +243,8 @@ impl Engine for WillansEngine {
         self.mass_kg
     }
 
-    fn peaks(&self) -> EnginePeaks {
-        self.peaks
+    fn peak_torque(&self) -> PeakTorque {
+        self.peak_torque
     }
 }
 

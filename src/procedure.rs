@@ -67,7 +67,7 @@ impl ProcedureCycle {
 
     /// A standard cycle with `weight` and its standard phases (if any).
     pub fn standard(cycle: StandardCycle, weight: f64) -> Self {
-        let samples = cycle.cycle();
+        let samples = cycle.shared();
         let t = samples.time_s();
         let phases = cycle
             .phases()
@@ -78,8 +78,9 @@ impl ProcedureCycle {
             })
             .collect();
         ProcedureCycle {
+            cycle: samples,
+            weight,
             phases,
-            ..Self::new(samples, weight)
         }
     }
 }

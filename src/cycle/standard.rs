@@ -5,7 +5,7 @@
 
 use std::fmt;
 use std::str::FromStr;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use super::DriveCycle;
 use crate::error::{Error, Result};
@@ -200,9 +200,18 @@ impl StandardCycle {
 
     /// The cycle's samples (parsed once from the data embedded in the binary).
     pub fn cycle(self) -> DriveCycle {
-        static PARSED: [OnceLock<DriveCycle>; StandardCycle::ALL.len()] =
+        (*self.shared()).clone()
+    }
+
+    /// The cycle's samples, shared: every call hands out the one copy parsed
+    /// from the data embedded in the binary (a procedure built per design
+    /// copies no samples).
+    pub fn shared(self) -> Arc<DriveCycle> {
+        static PARSED: [OnceLock<Arc<DriveCycle>>; StandardCycle::ALL.len()] =
             [const { OnceLock::new() }; StandardCycle::ALL.len()];
-        PARSED[self as usize].get_or_init(|| self.build()).clone()
+        PARSED[self as usize]
+            .get_or_init(|| Arc::new(self.build()))
+            .clone()
     }
 
     fn build(self) -> DriveCycle {

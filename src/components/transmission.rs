@@ -33,7 +33,9 @@ pub trait Transmission {
     /// Number of gears (1 for a single reduction).
     fn gear_count(&self) -> usize;
 
-    /// Overall ratio G of gear `gear` (0-based), final drive included.
+    /// Overall ratio G of gear `gear` (0-based), final drive included. The
+    /// ratios must fall strictly from first gear to top gear ([`Gearbox`]
+    /// checks it): the gear choices stop their scans on that order.
     fn ratio(&self, gear: usize) -> f64;
 
     /// Driveline efficiency η_dr.

@@ -1,7 +1,7 @@
 //! The conventional HR-V (docs/model.md §5–§9, §18): golden values, closed-form
 //! and energy-balance checks, scaling and bad inputs.
 
-use pevsize::components::engine::{Engine, EngineModel, EnginePeaks, WillansEngine};
+use pevsize::components::engine::{Engine, EngineModel, PeakTorque, WillansEngine};
 use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain, Traction};
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
@@ -579,8 +579,8 @@ impl Engine for EveryGear {
     fn mass_kg(&self) -> f64 {
         self.0.mass_kg()
     }
-    fn peaks(&self) -> EnginePeaks {
-        self.0.peaks()
+    fn peak_torque(&self) -> PeakTorque {
+        self.0.peak_torque()
     }
 }
 

@@ -3,10 +3,10 @@
 //! Per step (from the pass's first step): the wheel force at test mass, the
 //! step's kind, the powertrain's [`StepServer`] serving it from the SOC at
 //! the step's start, the stop rule of the pass, and the sums of
-//! [`CycleTotals`]. A charge-depleting pass
-//! stops where the SOC reaches its stop value, interpolated within the step;
-//! a range pass stops at the first step the battery cannot deliver, counted
-//! by its delivered share. Nothing here allocates.
+//! [`CycleTotals`]. A charge-depleting pass stops where the SOC reaches its
+//! stop value, interpolated within the step; a range pass stops at the
+//! first step the battery cannot deliver, counted by its delivered share.
+//! Nothing here allocates.
 
 use super::{CycleTotals, Pass, StepOutcome, StepServer, Stop, WheelDemand};
 use crate::components::CycleForces;
@@ -51,13 +51,8 @@ pub fn run_steps(
         let outcome = server.serve(step, kind, &demand, soc_before);
         let share = stop_share(&pass.stop, soc_before, &outcome);
         let started = outcome.engine_on && !engine_was_on;
-        let served = Served {
-            step,
-            kind,
-            force_n,
-            outcome: &outcome,
-        };
-        totals.add(&served, share.unwrap_or(1.0), started, start_fuel_j);
+        let start_j = started.then_some(start_fuel_j);
+        totals.add(step, kind, force_n, &outcome, share.unwrap_or(1.0), start_j);
         engine_was_on = outcome.engine_on;
         if share.is_some() {
             if let Stop::AtSoc(stop) | Stop::Range { soc_min: stop } = pass.stop {
@@ -78,26 +73,6 @@ pub fn run_steps(
     }
     totals.engine_on_at_end = engine_was_on;
     totals
-}
-
-/// One served step, as the sums take it.
-pub(crate) struct Served<'a> {
-    step: &'a Step,
-    kind: StepKind,
-    force_n: f64,
-    outcome: &'a StepOutcome,
-}
-
-impl<'a> StepRecord<'a> {
-    /// The step as the sums take it.
-    pub(crate) fn served(&self) -> Served<'a> {
-        Served {
-            step: self.step,
-            kind: self.kind,
-            force_n: self.force_n,
-            outcome: self.outcome,
-        }
-    }
 }
 
 /// The share of the step run before the pass stops, or `None` when it goes on.
@@ -131,23 +106,26 @@ fn crossing_share(before: f64, after: f64, stop: f64) -> f64 {
 }
 
 impl CycleTotals {
-    /// Adds a step (a `share` of it); `started` when the engine started in it.
+    /// Adds a `share` of `step` of `kind` at wheel force `force_n` (N),
+    /// served as `s`; `start_j`: the fuel energy of an engine start in it
+    /// (J), if the engine started.
     #[inline(always)]
     pub(crate) fn add(
         &mut self,
-        record: &Served<'_>,
+        step: &Step,
+        kind: StepKind,
+        force_n: f64,
+        s: &StepOutcome,
         share: f64,
-        started: bool,
-        start_fuel_j: f64,
+        start_j: Option<f64>,
     ) {
-        let (step, s) = (record.step, record.outcome);
         let dt = step.dt_s * share;
-        if started {
+        if let Some(start_fuel_j) = start_j {
             self.engine_starts += 1;
             self.fuel_j += start_fuel_j;
         }
         // Only propulsion steps carry a deficit.
-        if started || s.deficit_w > 0.0 {
+        if start_j.is_some() || s.deficit_w > 0.0 {
             self.electric_until_m.get_or_insert(self.distance_m);
         }
         self.distance_m += step.speed_mps * dt;
@@ -169,8 +147,8 @@ impl CycleTotals {
         }
         self.over_speed_steps += usize::from(s.over_speed);
         self.battery_limited_steps += usize::from(s.battery_limited);
-        if record.kind == StepKind::Propulsion {
-            self.demand_j += record.force_n * step.speed_mps * dt;
+        if kind == StepKind::Propulsion {
+            self.demand_j += force_n * step.speed_mps * dt;
             if let Some(gear) = s.gear {
                 self.gear_time_s[gear] += dt;
             }

@@ -89,7 +89,14 @@ impl<'a> PhaseSplit<'a> {
             return;
         };
         self.steps += 1;
-        self.current.add(&record.served(), 1.0, false, 0.0);
+        self.current.add(
+            record.step,
+            record.kind,
+            record.force_n,
+            record.outcome,
+            1.0,
+            None,
+        );
         if self.steps == phase.end_step {
             self.done.push(std::mem::take(&mut self.current));
         }

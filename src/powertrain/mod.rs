@@ -23,7 +23,7 @@ mod runner;
 pub use conventional::{Conventional, ConventionalControl};
 pub use electric::{Electric, ElectricalSettings};
 pub use parallel::Parallel;
-pub use runner::{run_steps, StepRecord};
+pub use runner::{run_steps, EachPass, PassRunner, PassesVisitor, StepRecord};
 
 use serde::{Deserialize, Serialize};
 
@@ -657,6 +657,15 @@ pub trait Powertrain: Traction {
         observe: O,
     ) -> CycleTotals;
 
+    /// Runs `visitor` with a [`PassRunner`] over `forces`, whose passes
+    /// share what does not depend on the battery's state (a parallel
+    /// hybrid: every gear's speed and the machines at it, for one wheel
+    /// radius at a time); each gives what [`Powertrain::run_pass`] would, to
+    /// the bit. By default each pass runs on its own ([`EachPass`]).
+    fn visit_passes<V: PassesVisitor>(&self, forces: &CycleForces, visitor: V) -> V::Output {
+        visitor.visit(&mut EachPass { pt: self, forces })
+    }
+
     /// Masses added to the glider.
     fn masses(&self) -> PowertrainMasses;
 
@@ -797,6 +806,10 @@ impl Powertrain for AnyPowertrain {
         observe: O,
     ) -> CycleTotals {
         dispatch!(self, pt => pt.run_pass(forces, pass, observe))
+    }
+
+    fn visit_passes<V: PassesVisitor>(&self, forces: &CycleForces, visitor: V) -> V::Output {
+        dispatch!(self, pt => pt.visit_passes(forces, visitor))
     }
 
     fn masses(&self) -> PowertrainMasses {

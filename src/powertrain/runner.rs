@@ -8,7 +8,7 @@
 //! first step the battery cannot deliver, counted by its delivered share.
 //! Nothing here allocates.
 
-use super::{CycleTotals, Pass, StepOutcome, StepServer, Stop, WheelDemand};
+use super::{CycleTotals, Pass, Powertrain, StepOutcome, StepServer, Stop, WheelDemand};
 use crate::components::CycleForces;
 use crate::kinematics::{Step, StepKind};
 
@@ -73,6 +73,39 @@ pub fn run_steps(
     }
     totals.engine_on_at_end = engine_was_on;
     totals
+}
+
+/// Runs passes of one cycle one after another (a SOC balancing's runs, a
+/// depletion's passes), sharing what its powertrain computes once per cycle
+/// ([`Powertrain::visit_passes`]).
+pub trait PassRunner {
+    /// Runs `pass` over the runner's cycle, calling `observe` on every step:
+    /// what [`Powertrain::run_pass`] gives, to the bit.
+    fn run<O: FnMut(&StepRecord<'_>)>(&mut self, pass: &Pass, observe: O) -> CycleTotals;
+}
+
+/// Work that runs passes of one cycle with a [`PassRunner`].
+pub trait PassesVisitor {
+    /// What the work gives.
+    type Output;
+
+    /// Does the work with `runner`.
+    fn visit<R: PassRunner>(self, runner: &mut R) -> Self::Output;
+}
+
+/// Each pass of `pt` over `forces` run on its own, sharing nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct EachPass<'a, P: ?Sized> {
+    /// The powertrain.
+    pub pt: &'a P,
+    /// The cycle's forces.
+    pub forces: &'a CycleForces,
+}
+
+impl<P: Powertrain + ?Sized> PassRunner for EachPass<'_, P> {
+    fn run<O: FnMut(&StepRecord<'_>)>(&mut self, pass: &Pass, observe: O) -> CycleTotals {
+        self.pt.run_pass(self.forces, pass, observe)
+    }
 }
 
 /// The share of the step run before the pass stops, or `None` when it goes on.

@@ -401,14 +401,10 @@ fn hybrid_cycle<P: Powertrain>(
     forces: &CycleForces,
 ) -> Result<CycleReport> {
     let (mass, r_w) = (vehicle.test_mass_kg(), vehicle.glider.wheel_radius_m);
-    let plug_in = pt.hybrid().is_some_and(|h| h.plug_in);
-    let cd = if plug_in {
-        hybrid::cd_run(pt, forces, mass, r_w, vehicle.simulation.depletion)?
-    } else {
-        Default::default()
-    };
+    let method = vehicle.simulation.depletion;
     let distance_m = forces.kinematics().distance_m();
-    let Some(cs) = hybrid::cs_run(pt, forces, mass, r_w, Minimiser::FewCandidates) else {
+    let runs = hybrid::cycle_runs(pt, forces, mass, r_w, method, Minimiser::FewCandidates)?;
+    let Some((cd, cs)) = runs else {
         return Ok(CycleReport::empty(distance_m));
     };
     let fuel = &vehicle.fuel;

@@ -5,17 +5,22 @@
 //! X_UF = Σ_j (UF(D_j) − UF(D_{j−1}))·X_CD,j + (1 − UF(R_cd))·X_CS.
 //!
 //! Generic over any [`Powertrain`] with a pack and an engine: the procedure
-//! needs only its [`HybridSetup`] and [`Storage`] and passes it runs.
+//! needs only its [`HybridSetup`] and [`Storage`] and the passes it runs, all
+//! of one cycle's with one [`PassRunner`].
+//!
+//! [`Storage`]: crate::powertrain::Storage
 
 use std::ops::ControlFlow;
 
 use serde::Serialize;
 
+use crate::components::battery::SocWindow;
 use crate::components::CycleForces;
 use crate::error::Result;
 use crate::powertrain::control::Minimiser;
 use crate::powertrain::{
-    Control, CycleTotals, HybridSetup, Pass, Powertrain, Stop, Storage, TraceMisses,
+    Control, CycleTotals, HybridSetup, Pass, PassRunner, PassesVisitor, Powertrain, Stop,
+    TraceMisses,
 };
 use crate::sim::depletion::Depleting;
 use crate::units::{mpg_from_l_per_100km, wh_per_km, M_PER_MILE};
@@ -84,11 +89,6 @@ pub struct CsRun {
     pub first: CycleTotals,
 }
 
-/// The hybrid data of `pt`, which must have a pack and an engine.
-fn hybrid_of(pt: &impl Powertrain) -> Option<(HybridSetup, Storage)> {
-    Some((pt.hybrid()?, pt.storage()?))
-}
-
 /// The CD run: passes of the cycle from the top of the window until the CS
 /// SOC is reached (empty for a powertrain that is no hybrid), passes
 /// skipped as `method` says (only passes without trace misses, the engine
@@ -100,46 +100,9 @@ pub fn cd_run(
     r_w: f64,
     method: Depletion,
 ) -> Result<CdRun> {
-    let mut cd = CdRun::default();
-    let Some((setup, storage)) = hybrid_of(pt) else {
-        return Ok(cd);
-    };
-    let pass = Pass {
-        stop: Stop::AtSoc(setup.cs_soc_target),
-        ..Pass::new(mass_kg, r_w, storage.window.max, Control::ChargeDepleting)
-    };
-    let mut first_start = None;
-    let take = |t: &CycleTotals| {
-        if first_start.is_none() {
-            first_start = t.electric_until_m.map(|d| cd.range_m + d);
-        }
-        cd.range_m += t.distance_m;
-        cd.engine_starts += t.engine_starts;
-        cd.misses.merge(&t.misses);
-        cd.demand_j += t.demand_j;
-        cd.passes.push(CdPass {
-            distance_m: t.distance_m,
-            fuel_j: t.fuel_j,
-            chemical_j: t.chemical_j,
-        });
-        // A pass that drives nowhere ends the CD run (as one that does not
-        // deplete the pack does).
-        if t.distance_m <= 0.0 {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    };
-    let run = Depleting {
-        pt,
-        forces,
-        pass,
-        stop_soc: setup.cs_soc_target,
-        method,
-    };
-    run.run(None, |t| t.misses.steps == 0, take)?;
-    cd.electric_range_m = first_start.unwrap_or(cd.range_m);
-    Ok(cd)
+    let runs = CycleRuns::new(pt, forces, mass_kg, r_w, Some(method), None);
+    let cd = runs.and_then(|runs| pt.visit_passes(forces, runs).0);
+    cd.unwrap_or_else(|| Ok(CdRun::default()))
 }
 
 /// The SOC-balanced CS run with the configured strategy (`None` for a
@@ -151,12 +114,134 @@ pub fn cs_run(
     r_w: f64,
     minimiser: Minimiser,
 ) -> Option<CsRun> {
-    let (setup, storage) = hybrid_of(pt)?;
-    let run_at = |x: f64| {
-        let (soc_start, control) = setup.cs_start(x, storage.window, minimiser);
-        pt.run_pass(forces, &Pass::new(mass_kg, r_w, soc_start, control), |_| {})
+    let runs = CycleRuns::new(pt, forces, mass_kg, r_w, None, Some(minimiser))?;
+    pt.visit_passes(forces, runs).1
+}
+
+/// The CD run (a plug-in's, with `method`; else empty) and the balanced CS
+/// run of one cycle, as [`cd_run`] and [`cs_run`] give them, their passes
+/// sharing what the powertrain computes once per cycle (`None` for a
+/// powertrain that is no hybrid).
+pub fn cycle_runs(
+    pt: &impl Powertrain,
+    forces: &CycleForces,
+    mass_kg: f64,
+    r_w: f64,
+    method: Depletion,
+    minimiser: Minimiser,
+) -> Result<Option<(CdRun, CsRun)>> {
+    let method = pt.hybrid().is_some_and(|h| h.plug_in).then_some(method);
+    let Some(runs) = CycleRuns::new(pt, forces, mass_kg, r_w, method, Some(minimiser)) else {
+        return Ok(None);
     };
-    Some(super::balance::balance(run_at, &setup, setup.base_factor))
+    let (cd, cs) = pt.visit_passes(forces, runs);
+    let cd = cd.transpose()?.unwrap_or_default();
+    Ok(cs.map(|cs| (cd, cs)))
+}
+
+/// The runs of one cycle a hybrid procedure asks for, with one
+/// [`PassRunner`]: the CD run with a depletion method, the balanced CS run
+/// with a minimiser.
+struct CycleRuns<'a, P> {
+    pt: &'a P,
+    forces: &'a CycleForces,
+    setup: HybridSetup,
+    window: SocWindow,
+    mass_kg: f64,
+    r_w: f64,
+    depletion: Option<Depletion>,
+    minimiser: Option<Minimiser>,
+}
+
+impl<'a, P: Powertrain> CycleRuns<'a, P> {
+    /// The runs of `pt` over `forces` at `mass_kg` on wheels of radius
+    /// `r_w` (m); `None` when `pt` is no hybrid.
+    fn new(
+        pt: &'a P,
+        forces: &'a CycleForces,
+        mass_kg: f64,
+        r_w: f64,
+        depletion: Option<Depletion>,
+        minimiser: Option<Minimiser>,
+    ) -> Option<Self> {
+        Some(CycleRuns {
+            pt,
+            forces,
+            setup: pt.hybrid()?,
+            window: pt.storage()?.window,
+            mass_kg,
+            r_w,
+            depletion,
+            minimiser,
+        })
+    }
+
+    /// The CD run with `runner`.
+    fn cd(&self, runner: &mut impl PassRunner, method: Depletion) -> Result<CdRun> {
+        let mut cd = CdRun::default();
+        let pass = Pass {
+            stop: Stop::AtSoc(self.setup.cs_soc_target),
+            ..Pass::new(
+                self.mass_kg,
+                self.r_w,
+                self.window.max,
+                Control::ChargeDepleting,
+            )
+        };
+        let mut first_start = None;
+        let take = |t: &CycleTotals| {
+            if first_start.is_none() {
+                first_start = t.electric_until_m.map(|d| cd.range_m + d);
+            }
+            cd.range_m += t.distance_m;
+            cd.engine_starts += t.engine_starts;
+            cd.misses.merge(&t.misses);
+            cd.demand_j += t.demand_j;
+            cd.passes.push(CdPass {
+                distance_m: t.distance_m,
+                fuel_j: t.fuel_j,
+                chemical_j: t.chemical_j,
+            });
+            // A pass that drives nowhere ends the CD run (as one that does
+            // not deplete the pack does).
+            if t.distance_m <= 0.0 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        };
+        let run = Depleting {
+            pt: self.pt,
+            forces: self.forces,
+            pass,
+            stop_soc: self.setup.cs_soc_target,
+            method,
+        };
+        run.run_with(runner, None, |t| t.misses.steps == 0, take)?;
+        cd.electric_range_m = first_start.unwrap_or(cd.range_m);
+        Ok(cd)
+    }
+
+    /// The balanced CS run with `runner`.
+    fn cs(&self, runner: &mut impl PassRunner, minimiser: Minimiser) -> CsRun {
+        let setup = self.setup;
+        let run_at = |x: f64| {
+            let (soc_start, control) = setup.cs_start(x, self.window, minimiser);
+            let pass = Pass::new(self.mass_kg, self.r_w, soc_start, control);
+            runner.run(&pass, |_| {})
+        };
+        super::balance::balance(run_at, &setup, setup.base_factor)
+    }
+}
+
+impl<P: Powertrain> PassesVisitor for CycleRuns<'_, P> {
+    type Output = (Option<Result<CdRun>>, Option<CsRun>);
+
+    fn visit<R: PassRunner>(self, runner: &mut R) -> Self::Output {
+        let cd = self.depletion.map(|method| self.cd(runner, method));
+        let cs = self.minimiser.map(|minimiser| self.cs(runner, minimiser));
+        (cd, cs)
+    }
 }
 
 /// The hybrid figures of one cycle, in report units.

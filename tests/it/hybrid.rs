@@ -3,9 +3,13 @@
 use pevsize::components::battery::Battery;
 use pevsize::components::CycleForces;
 use pevsize::powertrain::control::Minimiser;
-use pevsize::powertrain::{AnyPowertrain, Control, Parallel, Powertrain};
+use pevsize::powertrain::{
+    AnyPowertrain, Control, CycleTotals, Parallel, Pass, PassRunner, PassesVisitor, Powertrain,
+    StepOutcome,
+};
 use pevsize::sim::hybrid::{self, Balance, CsRun};
 use pevsize::Vehicle;
+use proptest::prelude::*;
 
 use crate::common::{assert_rel, forces, pass, pevsize_json, variant, vehicle};
 
@@ -335,4 +339,97 @@ fn the_trace_miss_share_of_a_hybrid_is_of_the_demand_of_every_pass_counted() {
         all_passes < 2.0 * one_run,
         "the share over CD passes and the CS run ({all_passes} %) is of their whole demand"
     );
+}
+
+/// Runs `passes` with the runner and keeps each pass's totals and the
+/// outcomes of its steps.
+struct Recorded<'a>(&'a [Pass]);
+
+impl PassesVisitor for Recorded<'_> {
+    type Output = Vec<(CycleTotals, Vec<StepOutcome>)>;
+
+    fn visit<R: PassRunner>(self, runner: &mut R) -> Self::Output {
+        self.0
+            .iter()
+            .map(|pass| {
+                let mut outcomes = Vec::new();
+                let totals = runner.run(pass, |r| outcomes.push(*r.outcome));
+                (totals, outcomes)
+            })
+            .collect()
+    }
+}
+
+/// Every pass of `passes` over each cycle, run one by one and with one
+/// runner: the same totals and step outcomes, to the bit.
+fn shared_passes_run_as_each_alone(car: &Vehicle, passes: &[Pass]) {
+    let pt = car.powertrain.as_ref().unwrap();
+    for f in forces(car) {
+        let shared = pt.visit_passes(&f, Recorded(passes));
+        for (pass, (totals, outcomes)) in passes.iter().zip(shared) {
+            let mut alone = Vec::new();
+            let expected = pt.run_pass(&f, pass, |r| alone.push(*r.outcome));
+            let cycle = f.kinematics().name();
+            assert_eq!(totals, expected, "{cycle}: {pass:?}");
+            assert_eq!(outcomes, alone, "{cycle}: {pass:?}");
+        }
+    }
+}
+
+/// CD, CS and default passes, one from a later step, one on other wheels
+/// (the shared gears recomputed) and one back on the car's.
+fn mixed_passes(car: &Vehicle) -> Vec<Pass> {
+    let cs = |factor| Control::ChargeSustaining {
+        factor,
+        minimiser: Minimiser::FewCandidates,
+    };
+    let later = Pass {
+        first_step: 100,
+        engine_on: true,
+        ..pass(car, 0.31, cs(2.7))
+    };
+    let other_wheels = Pass {
+        wheel_radius_m: 1.1 * car.glider.wheel_radius_m,
+        ..pass(car, 0.3, cs(2.5))
+    };
+    vec![
+        pass(car, 0.95, Control::ChargeDepleting),
+        pass(car, 0.3, cs(2.5)),
+        later,
+        other_wheels,
+        pass(car, 0.29, Control::Default),
+        pass(car, 0.3, cs(3.1)),
+    ]
+}
+
+#[test]
+fn passes_sharing_the_cycles_gears_run_as_each_pass_alone() {
+    for file in ["phev.toml", "hev.toml"] {
+        let car = variant(file, "");
+        shared_passes_run_as_each_alone(&car, &mixed_passes(&car));
+    }
+    let thermostat = variant("phev.toml", "[hybrid]\nstrategy = \"thermostat\"\n");
+    shared_passes_run_as_each_alone(&thermostat, &mixed_passes(&thermostat));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    #[test]
+    fn random_hybrids_share_the_cycles_gears_to_the_bit(
+        parallel in 1u32..=4,
+        power_scale in 0.2f64..1.2,
+        displacement_l in 1.0f64..1.8,
+        final_drive in 3.0f64..5.4,
+    ) {
+        let car = variant(
+            "phev.toml",
+            &format!(
+                "[battery]\nparallel = {parallel}\n[motor]\npower_scale = {power_scale}\n\
+                 [engine]\ndisplacement_l = {displacement_l}\n\
+                 [transmission]\nfinal_drive = {final_drive}\n"
+            ),
+        );
+        shared_passes_run_as_each_alone(&car, &mixed_passes(&car));
+    }
 }

@@ -344,6 +344,7 @@ mod tests {
 
     use super::*;
     use crate::components::battery::Battery;
+    use crate::powertrain::parallel::StepOffer;
     use crate::powertrain::AnyPowertrain;
 
     /// Every distinct candidate of every gear priced, the cheapest kept
@@ -409,8 +410,9 @@ mod tests {
                 wheel_radius_m: car.glider.wheel_radius_m,
             };
             let pack = phev.battery.pack_state(soc, phev.window, 1.0);
-            let expected = unbounded(&ecms, phev.as_ref(), &demand, &pack, soc);
-            let got = ecms.propulsion(phev.as_ref(), &demand, &pack, soc);
+            let offer = StepOffer::new(phev.as_ref(), None);
+            let expected = unbounded(&ecms, &offer, &demand, &pack, soc);
+            let got = ecms.propulsion(&offer, &demand, &pack, soc);
             assert_eq!(
                 got, expected,
                 "speed {speed_mps} m/s, force {force_n} N, SOC {soc}"

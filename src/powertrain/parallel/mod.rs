@@ -20,6 +20,8 @@
 mod offer;
 
 pub use offer::GearState;
+pub(crate) use offer::StepOffer;
+use offer::{CycleGears, Gears};
 
 use super::control::{
     ChargeDepleting, ControlSettings, Controller, CsController, HybridStep, Minimiser, Strategy,
@@ -27,9 +29,9 @@ use super::control::{
 use super::conventional::default_launch_speed_radps;
 use super::{
     run_steps, wot_battery_w, AtFullLoad, Control, CsKnob, CycleTotals, ElectricalSettings,
-    HybridSetup, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepLosses, StepOutcome,
-    StepRecord, StepServer, Storage, TraceColumns, Traction, TractionVisitor, WheelDemand,
-    WithinPower,
+    HybridSetup, Machine, Mode, Pass, PassRunner, PassesVisitor, Powertrain, PowertrainMasses,
+    StepLosses, StepOutcome, StepRecord, StepServer, Storage, TraceColumns, Traction,
+    TractionVisitor, WheelDemand, WithinPower,
 };
 use crate::components::battery::{Battery, BatteryModel, PackState, SocWindow};
 use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
@@ -112,9 +114,16 @@ impl<E: Engine, M, B, T> Parallel<E, M, B, T> {
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
-    /// Regenerative braking: the gear that returns the most charge, the rest
-    /// to the friction brakes. `wheel_w` is the (negative) braking power.
-    fn regen(&self, demand: &WheelDemand, pack: &PackState, wheel_w: f64) -> HybridStep {
+    /// Regenerative braking: the gear of `offer` that returns the most
+    /// charge, the rest to the friction brakes. `wheel_w` is the (negative)
+    /// braking power.
+    fn regen(
+        &self,
+        offer: &StepOffer<'_, '_, E, M, B, T>,
+        demand: &WheelDemand,
+        pack: &PackState,
+        wheel_w: f64,
+    ) -> HybridStep {
         let regen = WheelDemand {
             force_n: if wheel_w < 0.0 {
                 demand.force_n * self.electrical.regen_share
@@ -126,7 +135,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         let mut best = self.standstill();
         best.mode = Mode::Regen;
         for gear in 0..self.gearbox.gear_count() {
-            let Some(gs) = self.config(gear, &regen, pack) else {
+            let Some(gs) = offer.config(gear, &regen, pack) else {
                 continue;
             };
             let torque = gs.input_torque_nm.max(gs.motor_range_nm.0).min(0.0);
@@ -149,9 +158,14 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         }
     }
 
-    /// Full load of both machines in the gear with the most wheel power: the
-    /// trace-miss fallback, its deficit measured at the wheel.
-    fn full_assist(&self, demand: &WheelDemand, pack: &PackState) -> HybridStep {
+    /// Full load of both machines in the gear of `offer` with the most wheel
+    /// power: the trace-miss fallback, its deficit measured at the wheel.
+    fn full_assist(
+        &self,
+        offer: &StepOffer<'_, '_, E, M, B, T>,
+        demand: &WheelDemand,
+        pack: &PackState,
+    ) -> HybridStep {
         let demand_w = demand.power_w();
         let mut best = HybridStep {
             mode: Mode::Electric,
@@ -161,7 +175,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         };
         let mut best_wheel_w = f64::NEG_INFINITY;
         for gear in 0..self.gearbox.gear_count() {
-            let Some(gs) = self.config(gear, demand, pack) else {
+            let Some(gs) = offer.config(gear, demand, pack) else {
                 continue;
             };
             let motor_nm = gs.motor_range_nm.1.max(0.0);
@@ -185,7 +199,8 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         best
     }
 
-    /// Serves one step from `soc` with `controller` for propulsion.
+    /// Serves one step from `soc` with `controller` for propulsion, the
+    /// gears as `offer` has them.
     #[inline]
     fn serve_step(
         &self,
@@ -194,14 +209,15 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         demand: &WheelDemand,
         soc: f64,
         controller: &mut impl Controller,
+        offer: &StepOffer<'_, '_, E, M, B, T>,
     ) -> StepOutcome {
         let pack = self.battery.pack_state(soc, self.window, step.dt_s);
         let (served, full_load) = match kind {
             StepKind::Standstill => (self.standstill(), false),
-            StepKind::Braking => (self.regen(demand, &pack, demand.power_w()), false),
-            StepKind::Propulsion => match controller.propulsion(self, demand, &pack, soc) {
+            StepKind::Braking => (self.regen(offer, demand, &pack, demand.power_w()), false),
+            StepKind::Propulsion => match controller.propulsion(offer, demand, &pack, soc) {
                 Some(step) => (step, false),
-                None => (self.full_assist(demand, &pack), true),
+                None => (self.full_assist(offer, demand, &pack), true),
             },
         };
         let battery = self
@@ -286,13 +302,17 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
 }
 
 /// One pass of a [`Parallel`] with its controller.
-struct Server<'a, P, C> {
-    pt: &'a P,
+struct Server<'a, 'g, E: Engine, M: Motor, B, T, C> {
+    pt: &'a Parallel<E, M, B, T>,
     controller: C,
+    /// The cycle's gears, when its passes share them ([`CycleGears`]).
+    gears: Option<&'g Gears<'a, E, M>>,
+    /// Index of the step served next.
+    next_step: usize,
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
-    for Server<'_, Parallel<E, M, B, T>, C>
+    for Server<'_, '_, E, M, B, T, C>
 {
     #[inline]
     fn serve(
@@ -302,53 +322,61 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
         demand: &WheelDemand,
         soc: f64,
     ) -> StepOutcome {
+        let n = self.pt.gearbox.gear_count();
+        let first = self.next_step * n;
+        let gears = self.gears.map(|all| &all[first..first + n]);
+        self.next_step += 1;
+        let offer = StepOffer::new(self.pt, gears);
         self.pt
-            .serve_step(kind, step, demand, soc, &mut self.controller)
+            .serve_step(kind, step, demand, soc, &mut self.controller, &offer)
     }
 }
 
-/// A pass over `forces`, run with the engine and the motor as their
-/// concrete models: [`EngineFirst`] takes the engine's, then [`MotorThen`]
-/// the motor's.
-struct ConcretePass<'a, E, M, B, T, O> {
+/// Work done with a [`Parallel`]'s engine and motor as their concrete
+/// models: [`EngineFirst`] takes the engine's, then [`MotorThen`] the
+/// motor's, and the work runs with both.
+trait WithModels<B, T> {
+    /// What the work gives.
+    type Output;
+
+    /// Does the work with `pt`, whose engine and motor are concrete.
+    fn run<X: Engine, Y: Motor>(self, pt: &Parallel<&X, &Y, &B, &T>) -> Self::Output
+    where
+        B: Battery,
+        T: Transmission;
+}
+
+/// The engine's visit for a [`WithModels`] job.
+struct EngineFirst<'a, E, M, B, T, J> {
     pt: &'a Parallel<E, M, B, T>,
-    forces: &'a CycleForces,
-    pass: &'a Pass,
-    observe: O,
+    job: J,
 }
 
-/// The engine's visit of a [`ConcretePass`].
-struct EngineFirst<'a, E, M, B, T, O>(ConcretePass<'a, E, M, B, T, O>);
-
-/// The motor's visit of a [`ConcretePass`], with the concrete engine.
-struct MotorThen<'a, X, E, M, B, T, O> {
+/// The motor's visit for a [`WithModels`] job, with the concrete engine.
+struct MotorThen<'a, X, E, M, B, T, J> {
     engine: &'a X,
-    pass: ConcretePass<'a, E, M, B, T, O>,
+    pt: &'a Parallel<E, M, B, T>,
+    job: J,
 }
 
-impl<'a, E, M: Motor, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> EngineVisitor
-    for EngineFirst<'a, E, M, B, T, O>
+impl<E, M: Motor, B: Battery, T: Transmission, J: WithModels<B, T>> EngineVisitor
+    for EngineFirst<'_, E, M, B, T, J>
 {
-    type Output = CycleTotals;
+    type Output = J::Output;
 
-    fn visit<X: Engine>(self, engine: &X) -> CycleTotals {
-        let pass = self.0;
-        pass.pt.motor.visit(MotorThen { engine, pass })
+    fn visit<X: Engine>(self, engine: &X) -> J::Output {
+        let (pt, job) = (self.pt, self.job);
+        pt.motor.visit(MotorThen { engine, pt, job })
     }
 }
 
-impl<X: Engine, E, M, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> MotorVisitor
-    for MotorThen<'_, X, E, M, B, T, O>
+impl<X: Engine, E, M, B: Battery, T: Transmission, J: WithModels<B, T>> MotorVisitor
+    for MotorThen<'_, X, E, M, B, T, J>
 {
-    type Output = CycleTotals;
+    type Output = J::Output;
 
-    fn visit<Y: Motor>(self, motor: &Y) -> CycleTotals {
-        let ConcretePass {
-            pt,
-            forces,
-            pass,
-            observe,
-        } = self.pass;
+    fn visit<Y: Motor>(self, motor: &Y) -> J::Output {
+        let pt = self.pt;
         let concrete = Parallel {
             engine: self.engine,
             motor,
@@ -360,43 +388,117 @@ impl<X: Engine, E, M, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> Mo
             hybrid: pt.hybrid,
             control: pt.control,
         };
-        concrete.serve_pass(forces, pass, observe)
+        self.job.run(&concrete)
+    }
+}
+
+/// One pass over `forces`, its gears computed step by step.
+struct OnePass<'a, O> {
+    forces: &'a CycleForces,
+    pass: &'a Pass,
+    observe: O,
+}
+
+impl<B, T, O: FnMut(&StepRecord<'_>)> WithModels<B, T> for OnePass<'_, O> {
+    type Output = CycleTotals;
+
+    fn run<X: Engine, Y: Motor>(self, pt: &Parallel<&X, &Y, &B, &T>) -> CycleTotals
+    where
+        B: Battery,
+        T: Transmission,
+    {
+        pt.serve_pass(self.forces, self.pass, None, self.observe)
+    }
+}
+
+/// Passes over `forces` for `visitor`, sharing the cycle's gears.
+struct SharedPasses<'a, V> {
+    forces: &'a CycleForces,
+    visitor: V,
+}
+
+impl<B, T, V: PassesVisitor> WithModels<B, T> for SharedPasses<'_, V> {
+    type Output = V::Output;
+
+    fn run<X: Engine, Y: Motor>(self, pt: &Parallel<&X, &Y, &B, &T>) -> V::Output
+    where
+        B: Battery,
+        T: Transmission,
+    {
+        self.visitor.visit(&mut SharedGears {
+            pt,
+            forces: self.forces,
+            gears: None,
+        })
+    }
+}
+
+/// Runs passes over one cycle with its [`CycleGears`], computed for the
+/// first pass and again only for a pass on other wheels.
+struct SharedGears<'a, E: Engine, M: Motor, B, T> {
+    pt: &'a Parallel<E, M, B, T>,
+    forces: &'a CycleForces,
+    /// The wheel radius (m) the gears were computed for, and the gears.
+    gears: Option<(f64, CycleGears<'a, E, M>)>,
+}
+
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> PassRunner for SharedGears<'_, E, M, B, T> {
+    fn run<O: FnMut(&StepRecord<'_>)>(&mut self, pass: &Pass, observe: O) -> CycleTotals {
+        let (pt, r_w) = (self.pt, pass.wheel_radius_m);
+        if self
+            .gears
+            .as_ref()
+            .is_none_or(|(radius_m, _)| *radius_m != r_w)
+        {
+            self.gears = Some((r_w, pt.cycle_gears(self.forces, r_w)));
+        }
+        let gears = self.gears.as_ref().map(|(_, gears)| gears.as_slice());
+        pt.serve_pass(self.forces, pass, gears, observe)
     }
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
-    /// Runs a pass with these (concrete) component models.
-    fn serve_pass<O: FnMut(&StepRecord<'_>)>(
-        &self,
+    /// Runs a pass with these (concrete) component models, the gears of
+    /// the cycle's steps from `gears` when given ([`CycleGears`]).
+    fn serve_pass<'a, O: FnMut(&StepRecord<'_>)>(
+        &'a self,
         forces: &CycleForces,
         pass: &Pass,
+        gears: Option<&Gears<'a, E, M>>,
         observe: O,
     ) -> CycleTotals {
-        let start_fuel_j = self.hybrid.start_fuel_j;
         match pass.control {
             Control::ChargeDepleting => {
-                let mut server = Server {
-                    pt: self,
-                    controller: ChargeDepleting,
-                };
-                run_steps(&mut server, forces, pass, start_fuel_j, observe)
+                self.serve_with(ChargeDepleting, forces, pass, gears, observe)
             }
             Control::ChargeSustaining { factor, minimiser } => {
-                let mut server = Server {
-                    pt: self,
-                    controller: self.cs_controller(factor, minimiser),
-                };
-                run_steps(&mut server, forces, pass, start_fuel_j, observe)
+                let controller = self.cs_controller(factor, minimiser);
+                self.serve_with(controller, forces, pass, gears, observe)
             }
             Control::Default => {
                 let factor = self.control.equivalence_factor;
-                let mut server = Server {
-                    pt: self,
-                    controller: self.cs_controller(factor, Minimiser::FewCandidates),
-                };
-                run_steps(&mut server, forces, pass, start_fuel_j, observe)
+                let controller = self.cs_controller(factor, Minimiser::FewCandidates);
+                self.serve_with(controller, forces, pass, gears, observe)
             }
         }
+    }
+
+    /// [`Parallel::serve_pass`] with `controller` for propulsion.
+    fn serve_with<'a, O: FnMut(&StepRecord<'_>)>(
+        &'a self,
+        controller: impl Controller,
+        forces: &CycleForces,
+        pass: &Pass,
+        gears: Option<&Gears<'a, E, M>>,
+        observe: O,
+    ) -> CycleTotals {
+        let mut server = Server {
+            pt: self,
+            controller,
+            gears,
+            next_step: pass.first_step,
+        };
+        run_steps(&mut server, forces, pass, self.hybrid.start_fuel_j, observe)
     }
 }
 
@@ -407,12 +509,17 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Powertrain for Parallel<E
         pass: &Pass,
         observe: O,
     ) -> CycleTotals {
-        self.engine.visit(EngineFirst(ConcretePass {
-            pt: self,
+        let job = OnePass {
             forces,
             pass,
             observe,
-        }))
+        };
+        self.engine.visit(EngineFirst { pt: self, job })
+    }
+
+    fn visit_passes<V: PassesVisitor>(&self, forces: &CycleForces, visitor: V) -> V::Output {
+        let job = SharedPasses { forces, visitor };
+        self.engine.visit(EngineFirst { pt: self, job })
     }
 
     fn masses(&self) -> PowertrainMasses {

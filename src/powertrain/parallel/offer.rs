@@ -2,12 +2,17 @@
 //! step ([`SplitOffer`]): per gear the input speed and torque and the
 //! machines at that speed, the motor's torque range within the battery's
 //! limits, the electric point and the feasible engine-torque splits.
+//!
+//! The gears' speeds and the machines at them depend on the step's road
+//! speed alone, not on the battery: passes over one cycle may compute them
+//! once ([`GearSpeed`], in step-major order) and share them.
 
 use super::Parallel;
 use crate::components::battery::{Battery, PackState};
 use crate::components::engine::{Engine, EngineAtSpeed, FuelLine};
 use crate::components::motor::{Motor, MotorAtSpeed, MotorLines};
 use crate::components::transmission::Transmission;
+use crate::components::CycleForces;
 use crate::powertrain::control::{HybridStep, SplitConfig, SplitOffer};
 use crate::powertrain::{Mode, WheelDemand};
 
@@ -58,7 +63,42 @@ impl<EA: EngineAtSpeed, MA: MotorAtSpeed> SplitConfig for GearState<EA, MA> {
     }
 }
 
-impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
+/// One gear at one road speed: the input speed and the machines at it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GearSpeed<EA, MA> {
+    /// Input speed, rad/s.
+    pub speed_radps: f64,
+    /// The motor at this speed.
+    pub motor: MA,
+    /// The engine at this speed (`None` outside idle..redline).
+    pub engine: Option<EA>,
+}
+
+/// Gears of steps of a cycle at one wheel radius, step-major, of a
+/// powertrain with engine `E` and motor `M` borrowed for `'a` (`None`: the
+/// motor cannot run at the gear's input speed).
+pub(crate) type Gears<'a, E, M> =
+    [Option<GearSpeed<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>];
+
+/// [`Gears`] of every step of a cycle, owned.
+pub(super) type CycleGears<'a, E, M> =
+    Vec<Option<GearSpeed<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>>;
+
+/// The parallel hybrid at one step, as its energy management sees it: the
+/// powertrain and, when a pass shares them, the step's [`GearSpeed`]s.
+pub(crate) struct StepOffer<'a, 'g, E: Engine, M: Motor, B, T> {
+    pt: &'a Parallel<E, M, B, T>,
+    gears: Option<&'g Gears<'a, E, M>>,
+}
+
+impl<'a, 'g, E: Engine, M: Motor, B: Battery, T: Transmission> StepOffer<'a, 'g, E, M, B, T> {
+    /// The step offer of `pt` with the step's `gears` (one per gear), or
+    /// computing them when `None`.
+    #[inline(always)]
+    pub(crate) fn new(pt: &'a Parallel<E, M, B, T>, gears: Option<&'g Gears<'a, E, M>>) -> Self {
+        StepOffer { pt, gears }
+    }
+
     /// Gear `gear` for `demand` with the pack in state `pack` (`None` when
     /// its input speed is above the motor's maximum).
     #[inline(always)]
@@ -67,21 +107,55 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         gear: usize,
         demand: &WheelDemand,
         pack: &PackState,
-    ) -> Option<GearState<E::AtSpeed<'_>, M::AtSpeed<'_>>> {
+    ) -> Option<GearState<E::AtSpeed<'a>, M::AtSpeed<'a>>> {
+        let pt = self.pt;
         let r_w = demand.wheel_radius_m;
-        let speed = self.gearbox.input_speed_radps(gear, demand.speed_mps, r_w);
+        let at = match self.gears {
+            Some(gears) => gears[gear]?,
+            None => pt.gear_speed(gear, demand.speed_mps, r_w)?,
+        };
+        Some(GearState {
+            gear,
+            speed_radps: at.speed_radps,
+            input_torque_nm: pt.gearbox.input_torque_nm(gear, demand.force_n, r_w),
+            motor: at.motor,
+            motor_range_nm: pt.motor_torque_range(&at.motor, pack),
+            engine: at.engine,
+        })
+    }
+}
+
+impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
+    /// Gear `gear` at road speed `speed_mps` on wheels of radius `r_w` (m),
+    /// or `None` when its input speed is above the motor's maximum.
+    #[inline(always)]
+    pub(super) fn gear_speed(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        r_w: f64,
+    ) -> Option<GearSpeed<E::AtSpeed<'_>, M::AtSpeed<'_>>> {
+        let speed = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
         let motor_ok = speed <= self.motor.max_speed_radps();
         let motor = motor_ok.then(|| self.motor.at_speed(speed))?;
         let engine_ok =
             speed >= self.engine.idle_speed_radps() && speed <= self.engine.max_speed_radps();
-        Some(GearState {
-            gear,
+        Some(GearSpeed {
             speed_radps: speed,
-            input_torque_nm: self.gearbox.input_torque_nm(gear, demand.force_n, r_w),
             motor,
-            motor_range_nm: self.motor_torque_range(&motor, pack),
             engine: engine_ok.then(|| self.engine.at_speed(speed)),
         })
+    }
+
+    /// Every gear at every step of `forces` on wheels of radius `r_w` (m).
+    pub(super) fn cycle_gears(&self, forces: &CycleForces, r_w: f64) -> CycleGears<'_, E, M> {
+        let steps = forces.kinematics().steps();
+        let gear_count = self.gearbox.gear_count();
+        let mut gears = Vec::with_capacity(steps.len() * gear_count);
+        for step in steps {
+            gears.extend((0..gear_count).map(|gear| self.gear_speed(gear, step.speed_mps, r_w)));
+        }
+        gears
     }
 
     /// The range of motor torque the motor envelope and the battery allow
@@ -122,15 +196,17 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
     }
 }
 
-impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E, M, B, T> {
+impl<'p, E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer
+    for StepOffer<'p, '_, E, M, B, T>
+{
     type Config<'a>
-        = GearState<E::AtSpeed<'a>, M::AtSpeed<'a>>
+        = GearState<E::AtSpeed<'p>, M::AtSpeed<'p>>
     where
         Self: 'a;
 
     #[inline]
     fn config_count(&self) -> usize {
-        self.gearbox.gear_count()
+        self.pt.gearbox.gear_count()
     }
 
     #[inline(always)]
@@ -140,7 +216,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
         demand: &WheelDemand,
         pack: &PackState,
     ) -> Option<Self::Config<'_>> {
-        Parallel::config(self, index, demand, pack)
+        StepOffer::config(self, index, demand, pack)
     }
 
     /// The motor alone serving the gear's input torque.
@@ -148,7 +224,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
     fn electric<'a>(&'a self, gs: &Self::Config<'a>) -> Option<HybridStep> {
         let (lo, hi) = gs.motor_range_nm;
         let torque = gs.input_torque_nm;
-        (torque >= lo && torque <= hi).then(|| self.point(Mode::Electric, gs, 0.0, torque))
+        (torque >= lo && torque <= hi).then(|| self.pt.point(Mode::Electric, gs, 0.0, torque))
     }
 
     #[inline]
@@ -163,7 +239,9 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
     #[inline(always)]
     fn split<'a>(&'a self, gs: &Self::Config<'a>, engine_nm: f64) -> Option<HybridStep> {
         let engine = gs.engine?;
-        let mut step = self.point(Mode::Hybrid, gs, engine_nm, gs.input_torque_nm - engine_nm);
+        let mut step = self
+            .pt
+            .point(Mode::Hybrid, gs, engine_nm, gs.input_torque_nm - engine_nm);
         step.engine_speed_radps = gs.speed_radps;
         step.fuel_w = engine.fuel_power_w(engine_nm);
         Some(step)
@@ -171,6 +249,6 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer for Parallel<E
 
     #[inline]
     fn accessory_w(&self) -> f64 {
-        self.electrical.accessory_w
+        self.pt.electrical.accessory_w
     }
 }

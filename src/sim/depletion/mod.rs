@@ -49,7 +49,7 @@ pub use record::{PassRecorder, BINS, RECORDED_BINS};
 
 use crate::components::CycleForces;
 use crate::error::Result;
-use crate::powertrain::{CycleTotals, Pass, Powertrain};
+use crate::powertrain::{CycleTotals, Pass, PassRunner, PassesVisitor, Powertrain};
 use crate::sim::range::pass_bound;
 use crate::vehicle::Depletion;
 use model::{PassModel, Prediction};
@@ -108,8 +108,31 @@ impl<P: Powertrain> Depleting<'_, P> {
     /// [`Depletion::Skip`] predicted where a recorded pass is alike: the
     /// engine off at its start and end, no battery-limited step, and `alike`
     /// of its totals. `first`, when given, is the first pass already run.
+    /// The passes share what the powertrain computes once per cycle
+    /// ([`Powertrain::visit_passes`]).
     pub fn run(
         self,
+        first: Option<RecordedPass>,
+        alike: impl Fn(&CycleTotals) -> bool,
+        take: impl FnMut(&CycleTotals) -> ControlFlow<()>,
+    ) -> Result<Run> {
+        let (pt, forces) = (self.pt, self.forces);
+        pt.visit_passes(
+            forces,
+            Passes {
+                depleting: self,
+                first,
+                alike,
+                take,
+            },
+        )
+    }
+
+    /// [`Depleting::run`] with `runner` for the passes (one over this
+    /// run's cycle).
+    pub fn run_with(
+        self,
+        runner: &mut impl PassRunner,
         mut first: Option<RecordedPass>,
         alike: impl Fn(&CycleTotals) -> bool,
         mut take: impl FnMut(&CycleTotals) -> ControlFlow<()>,
@@ -151,14 +174,14 @@ impl<P: Powertrain> Depleting<'_, P> {
                         first_step,
                         ..pass
                     };
-                    totals.then(&pt.run_pass(forces, &rest, |_| {}))
+                    totals.then(&runner.run(&rest, |_| {}))
                 }
                 Prediction::Nothing => {
                     simulated += 1;
                     seeking &= model.take().is_none();
                     let (t, recorder) = match first.take() {
                         Some(given) => (given.totals, Some(given.recorder)),
-                        None => simulate(pt, forces, &pass, seeking),
+                        None => simulate(runner, forces, &pass, seeking),
                     };
                     let usable = !t.stopped
                         && !pass.engine_on
@@ -197,18 +220,38 @@ impl<P: Powertrain> Depleting<'_, P> {
     }
 }
 
-/// Simulates `pass`, recording it when `record`.
-fn simulate<P: Powertrain>(
-    pt: &P,
+/// The arguments of [`Depleting::run`], to run with the powertrain's
+/// [`PassRunner`].
+struct Passes<'a, P, A, K> {
+    depleting: Depleting<'a, P>,
+    first: Option<RecordedPass>,
+    alike: A,
+    take: K,
+}
+
+impl<P: Powertrain, A: Fn(&CycleTotals) -> bool, K: FnMut(&CycleTotals) -> ControlFlow<()>>
+    PassesVisitor for Passes<'_, P, A, K>
+{
+    type Output = Result<Run>;
+
+    fn visit<R: PassRunner>(self, runner: &mut R) -> Result<Run> {
+        self.depleting
+            .run_with(runner, self.first, self.alike, self.take)
+    }
+}
+
+/// Simulates `pass` over `forces` with `runner`, recording it when `record`.
+fn simulate(
+    runner: &mut impl PassRunner,
     forces: &CycleForces,
     pass: &Pass,
     record: bool,
 ) -> (CycleTotals, Option<PassRecorder>) {
     if record {
         let mut recorder = PassRecorder::new(forces, pass.soc_start);
-        let totals = pt.run_pass(forces, pass, |r| recorder.observe(r));
+        let totals = runner.run(pass, |r| recorder.observe(r));
         (totals, Some(recorder))
     } else {
-        (pt.run_pass(forces, pass, |_| {}), None)
+        (runner.run(pass, |_| {}), None)
     }
 }

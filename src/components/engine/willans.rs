@@ -8,7 +8,9 @@
 //! * fuel mean effective pressure p_ma = (p_me + p_loss)/e, fuel power
 //!   P_f = p_ma·V_d·ω/(4π) = (T + T_loss)·ω/e with T_loss = p_loss·V_d/(4π);
 //! * full load T_max(ω) = (e·p_ma,max − p_loss)·V_d/(4π), optionally capped,
-//!   on [ω_idle, ω_max] and zero outside;
+//!   on [ω_idle, ω_max] and zero outside, evaluated as one polynomial in ω
+//!   (c_m = S·ω/π folded into its coefficients: the full-load runs' hot
+//!   path is one Horner chain);
 //! * motoring drag T_drag = −T_loss.
 //!
 //! At a fixed speed the fuel power is affine in torque ([`SpeedPoint`]), which
@@ -39,6 +41,9 @@ pub struct WillansEngine {
     piston_m_per_rad: f64,
     /// V_d/(4π): torque per mean effective pressure, N·m/Pa.
     torque_nm_per_pa: f64,
+    /// The uncapped full-load torque (e(c)·p_ma,max − p_loss(c))·V_d/(4π)
+    /// as a polynomial in ω (c = S·ω/π folded in), N·m.
+    full_load_nm: Polynomial,
     peak_torque: PeakTorque,
     /// See [`WillansEngine::certify_quasiconvex`].
     fuel_quasiconvex: bool,
@@ -67,6 +72,25 @@ pub struct WillansParams {
     pub mass_kg: f64,
 }
 
+/// The uncapped full-load torque (e(c)·p_ma,max − p_loss(c))·V_d/(4π) of
+/// `params` in powers of ω, N·m: the i-th coefficient
+/// (e_i·p_ma,max − p_loss,i)·V_d/(4π)·(S/π)^i.
+fn full_load_polynomial(params: &WillansParams) -> Result<Polynomial> {
+    let (e, p_loss) = (params.e.coefficients(), params.p_loss_pa.coefficients());
+    let torque_nm_per_pa = params.displacement_m3 / (4.0 * PI);
+    let piston_m_per_rad = params.stroke_m / PI;
+    let mut per_power = 1.0;
+    let coefficients = (0..e.len().max(p_loss.len()))
+        .map(|i| {
+            let at = |c: &[f64]| c.get(i).copied().unwrap_or(0.0);
+            let q = (at(e) * params.pma_max_pa - at(p_loss)) * torque_nm_per_pa * per_power;
+            per_power *= piston_m_per_rad;
+            q
+        })
+        .collect();
+    Polynomial::new("engine.e", coefficients)
+}
+
 impl WillansEngine {
     /// Builds and validates an engine; errors name the `[engine]` keys.
     pub fn new(params: WillansParams) -> Result<Self> {
@@ -88,6 +112,7 @@ impl WillansEngine {
                 ),
             ));
         }
+        let full_load_nm = full_load_polynomial(&params)?;
         let mut engine = WillansEngine {
             displacement_m3: params.displacement_m3,
             stroke_m: params.stroke_m,
@@ -100,6 +125,7 @@ impl WillansEngine {
             mass_kg: params.mass_kg,
             piston_m_per_rad: params.stroke_m / PI,
             torque_nm_per_pa: params.displacement_m3 / (4.0 * PI),
+            full_load_nm,
             peak_torque: PeakTorque::default(),
             fuel_quasiconvex: false,
         };
@@ -188,14 +214,7 @@ impl Engine for WillansEngine {
         let e = self.e.eval(c);
         let torque_per_pa = self.torque_nm_per_pa;
         let p_loss = self.p_loss_pa.eval(c);
-        let in_range = speed_radps >= self.idle_speed_radps && speed_radps <= self.max_speed_radps;
-        let max_torque_nm = if in_range {
-            ((e * self.pma_max_pa - p_loss) * torque_per_pa)
-                .min(self.torque_cap_nm)
-                .max(0.0)
-        } else {
-            0.0
-        };
+        let max_torque_nm = self.max_torque_nm(speed_radps);
         SpeedPoint {
             speed_radps,
             max_torque_nm,
@@ -211,9 +230,8 @@ impl Engine for WillansEngine {
         if !(speed_radps >= self.idle_speed_radps && speed_radps <= self.max_speed_radps) {
             return 0.0;
         }
-        let c = self.mean_piston_speed_mps(speed_radps);
-        let (e, p_loss) = (self.e.eval(c), self.p_loss_pa.eval(c));
-        ((e * self.pma_max_pa - p_loss) * self.torque_nm_per_pa)
+        self.full_load_nm
+            .eval(speed_radps)
             .min(self.torque_cap_nm)
             .max(0.0)
     }
@@ -352,6 +370,47 @@ pub(crate) mod tests {
         );
         let line = engine.at_speed(w).fuel_line().unwrap();
         assert!(rel((t + line.loss_torque_nm) * line.fuel_w_per_nm, expected) < 1e-12);
+    }
+
+    proptest::proptest! {
+        /// The full-load torque from the folded polynomial in ω is the
+        /// Willans formula (e(c)·p_ma,max − p_loss(c))·V_d/(4π), capped, on
+        /// random engines of any degree.
+        #[test]
+        fn full_load_is_the_willans_formula_in_speed(
+            e_degree in 0usize..=3,
+            e_slopes in (-0.005..0.012_f64, -3e-4..0.0_f64, -2e-6..2e-6_f64),
+            loss_degree in 0usize..=2,
+            loss_bar in (0.8..1.3_f64, 0.0..0.1_f64, 0.0..0.006_f64),
+            displacement_l in 0.6..3.0_f64,
+            pma_max_bar in 20.0..40.0_f64,
+            cap_share in 0.5..1.5_f64,
+            at in 0.0..=1.0_f64,
+        ) {
+            let e = [0.36, e_slopes.0, e_slopes.1, e_slopes.2];
+            let loss_pa = [loss_bar.0, loss_bar.1, loss_bar.2].map(|p| p * PA_PER_BAR);
+            let params = WillansParams {
+                displacement_m3: displacement_l * M3_PER_L,
+                e: Polynomial::new("e", e[..=e_degree].to_vec()).unwrap(),
+                p_loss_pa: Polynomial::new("p", loss_pa[..=loss_degree].to_vec()).unwrap(),
+                pma_max_pa: pma_max_bar * PA_PER_BAR,
+                ..r18a_params()
+            };
+            let uncapped = WillansEngine::new(params.clone());
+            proptest::prop_assume!(uncapped.is_ok());
+            let uncapped = uncapped.unwrap();
+            let cap_nm = cap_share * uncapped.peak_torque().torque_nm;
+            let engine = WillansEngine::new(WillansParams { torque_cap_nm: cap_nm, ..params })
+                .unwrap();
+            let speed = engine.idle_speed_radps + at * (engine.max_speed_radps - engine.idle_speed_radps);
+            let c = engine.mean_piston_speed_mps(speed);
+            let willans_nm = (engine.e.eval(c) * engine.pma_max_pa - engine.p_loss_pa.eval(c))
+                * engine.torque_nm_per_pa;
+            let expected = willans_nm.min(cap_nm).max(0.0);
+            let got = engine.max_torque_nm(speed);
+            proptest::prop_assert!((got - expected).abs() <= 1e-12 * engine.peak_torque().torque_nm.max(1.0), "{got} against {expected}");
+            proptest::prop_assert_eq!(engine.at_speed(speed).max_torque_nm, got);
+        }
     }
 
     #[test]

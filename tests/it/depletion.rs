@@ -70,6 +70,22 @@ fn skipped_passes_equal_all_passes_on_the_shipped_files() {
     }
 }
 
+/// A pack whose last whole pass dips 1.7·10⁻⁵ below the window bottom
+/// before regeneration lifts it again (its US06 city range): the model's
+/// SOC there is off by about that much, so the pass must be simulated (it
+/// was predicted whole, the range 0.21 % long).
+#[test]
+fn a_pass_that_only_just_dips_to_the_window_bottom_is_simulated() {
+    let pack = Pack {
+        series: 75,
+        parallel: 7,
+        soc_min: 0.07140294407890375,
+        soc_max: 0.9497026723853215,
+        accessory_w: 866.2651919962173,
+    };
+    assert_eq!(first_difference(&pack.on("bev_6to1.toml", 0.0)), None);
+}
+
 /// The range runs (BEV) or charge-depleting runs (PHEV) of `file` over
 /// each of its cycles with `method`.
 fn depletion_runs(file: &str, method: Depletion) -> Vec<Run> {

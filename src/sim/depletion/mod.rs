@@ -27,7 +27,8 @@
 //!   where the battery's state is linear ([`Battery::soc_breakpoints`]); a
 //!   bin that may cross a breakpoint is followed in its recorded bins.
 //!
-//! A pass is skipped only when it stays clear of the stop SOC, within the
+//! A pass is skipped only when it stays clear of the stop SOC (by
+//! [`CLEARANCE`] of a pass's drop beyond its bins' excursions), within the
 //! window, every bin's peak powers stay [`HEADROOM`] inside the battery's
 //! electrical limits and the terms the series leaves out are bounded by
 //! [`SERIES_TAIL`] of its chemical energy. The first pass that does not is
@@ -44,7 +45,7 @@ mod record;
 
 use std::ops::ControlFlow;
 
-pub use model::{HEADROOM, SELF_CHECK, SERIES_TAIL};
+pub use model::{CLEARANCE, HEADROOM, SELF_CHECK, SERIES_TAIL};
 pub use record::{PassRecorder, BINS, RECORDED_BINS};
 
 use crate::components::CycleForces;

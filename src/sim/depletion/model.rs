@@ -17,6 +17,13 @@ pub const SELF_CHECK: f64 = 1e-6;
 pub const SERIES_TAIL: f64 = 1e-7;
 /// Share of a bin's SOC excursions added to them as a margin.
 const EXCURSION_MARGIN: f64 = 0.03;
+/// Share of the recorded pass's SOC drop by which a skipped pass keeps
+/// clear of the stop SOC (and the window's bottom), beyond its bins' own
+/// excursions: the model's SOC at a bin's start may be off by about 10⁻³
+/// of a pass's drop at SOC far from the recording's (near a LiFePO4 pack's
+/// knee), and a pass whose lowest SOC comes that near the stop must be
+/// simulated to say whether it reaches it.
+pub const CLEARANCE: f64 = 0.01;
 /// Bin drops below this (fraction of SOC) take the slopes of their piece.
 const MIN_DROP: f64 = 1e-9;
 
@@ -180,6 +187,8 @@ pub(super) struct PassModel<'a> {
     capacity_c: f64,
     window: SocWindow,
     stop_soc: f64,
+    /// [`CLEARANCE`] of the recorded pass's SOC drop.
+    clearance_soc: f64,
     recorded: CycleTotals,
 }
 
@@ -213,6 +222,7 @@ impl<'a> PassModel<'a> {
             capacity_c: battery.capacity_ah() * C_PER_AH,
             window,
             stop_soc,
+            clearance_soc: CLEARANCE * (soc_start - recorded.soc_end).abs(),
             recorded,
         };
         let Prediction::Whole(again) = model.predict(soc_start) else {
@@ -388,7 +398,7 @@ impl<'a> PassModel<'a> {
         let lowest = soc - reach * bin.deepest.max(0.0) + rho * (-bin.deepest).max(0.0);
         let highest = soc + reach * bin.highest.max(0.0) - rho * (-bin.highest).max(0.0);
         let usable = 1.0 - HEADROOM;
-        let clear = lowest > self.stop_soc.max(self.window.min)
+        let clear = lowest > self.stop_soc.max(self.window.min) + self.clearance_soc
             && highest < self.window.max
             && bin.peak_discharge_w <= usable * limits_w.0
             && bin.peak_charge_w <= usable * limits_w.1;

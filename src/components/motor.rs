@@ -270,6 +270,31 @@ pub struct MotorSpeedLine {
     pub loss_torque_nm: f64,
     /// Internal efficiency e.
     pub e: f64,
+    /// Motoring electrical power per N·m, ω/e, W/(N·m).
+    motoring_w_per_nm: f64,
+    /// 1/e.
+    inverse_e: f64,
+    /// 1/ω, s/rad (+∞ at standstill).
+    inverse_speed_s: f64,
+}
+
+impl MotorSpeedLine {
+    /// The machine at `speed_radps` with torque envelope `max_torque_nm`
+    /// (N·m), loss torque `loss_torque_nm` (N·m) and internal efficiency
+    /// `e`; the divisions its power and torque conversions need are made
+    /// here, once per speed.
+    #[inline(always)]
+    pub fn new(speed_radps: f64, max_torque_nm: f64, loss_torque_nm: f64, e: f64) -> Self {
+        MotorSpeedLine {
+            speed_radps,
+            max_torque_nm,
+            loss_torque_nm,
+            e,
+            motoring_w_per_nm: speed_radps / e,
+            inverse_e: 1.0 / e,
+            inverse_speed_s: 1.0 / speed_radps,
+        }
+    }
 }
 
 impl MotorAtSpeed for MotorSpeedLine {
@@ -286,7 +311,7 @@ impl MotorAtSpeed for MotorSpeedLine {
     #[inline]
     fn electrical_power_w(&self, torque_nm: f64) -> f64 {
         if torque_nm >= 0.0 {
-            (torque_nm + self.loss_torque_nm) * self.speed_radps / self.e
+            (torque_nm + self.loss_torque_nm) * self.motoring_w_per_nm
         } else {
             (self.e * torque_nm + self.loss_torque_nm) * self.speed_radps
         }
@@ -299,12 +324,12 @@ impl MotorAtSpeed for MotorSpeedLine {
         if self.speed_radps <= 0.0 {
             return 0.0;
         }
-        let per_speed = power_w / self.speed_radps;
+        let per_speed = power_w * self.inverse_speed_s;
         let motoring = per_speed * self.e - self.loss_torque_nm;
         if motoring >= 0.0 {
             return motoring;
         }
-        ((per_speed - self.loss_torque_nm) / self.e).min(0.0)
+        ((per_speed - self.loss_torque_nm) * self.inverse_e).min(0.0)
     }
 
     #[inline]
@@ -367,12 +392,12 @@ impl MotorPoint<'_> {
     /// The Willans speed line of branches `lines` at this point.
     #[inline(always)]
     fn speed_line(&self, lines: MotorLines) -> MotorSpeedLine {
-        MotorSpeedLine {
-            speed_radps: self.speed_radps,
-            max_torque_nm: self.max_torque_nm,
-            loss_torque_nm: lines.loss_torque_nm,
-            e: lines.e,
-        }
+        MotorSpeedLine::new(
+            self.speed_radps,
+            self.max_torque_nm,
+            lines.loss_torque_nm,
+            lines.e,
+        )
     }
 }
 

@@ -299,20 +299,25 @@ fn a_range_run_ends_where_the_soc_reaches_the_window_bottom() {
     }
 }
 
-/// A BEV pack whose US06 city range ends at a step the battery only just
-/// cannot serve: lowering the window top by 10⁻⁷ moves the all-passes range
-/// by a pass, and the random-pack tests would set it aside; the shipped
-/// pack is conditioned.
+/// Small BEV packs under a heavy accessory load whose range ends at a step
+/// the battery only just cannot serve: lowering the window top by 10⁻⁷
+/// moves the all-passes range by a pass, and the random-pack tests would
+/// set them aside. Which loads do so turns on the last bits of the
+/// powertrain's arithmetic, so the test asks it of some among forty nearby
+/// loads (about a quarter of them); the shipped pack is conditioned.
 #[test]
 fn a_range_ending_where_the_battery_only_just_fails_is_ill_conditioned() {
-    let pack = Pack {
-        series: 74,
-        parallel: 2,
-        soc_min: 0.05,
-        soc_max: 0.8,
-        accessory_w: 2852.6916559044826,
-    };
-    assert!(!conditioned("bev_6to1.toml", &pack));
+    let ill = (0..40)
+        .map(|i| Pack {
+            series: 74,
+            parallel: 2,
+            soc_min: 0.05,
+            soc_max: 0.8,
+            accessory_w: 2850.0 + 0.0777 * f64::from(i),
+        })
+        .filter(|pack| !conditioned("bev_6to1.toml", pack))
+        .count();
+    assert!(ill > 0, "no ill-conditioned pack among 40");
     let shipped = Pack {
         series: 105,
         parallel: 7,

@@ -148,12 +148,12 @@ impl Motor for WillansMotor {
     #[inline(always)]
     fn at_speed(&self, speed_radps: f64) -> MotorSpeedLine {
         let (e, p_loss_pa) = self.coefficients_at(speed_radps);
-        MotorSpeedLine {
+        MotorSpeedLine::new(
             speed_radps,
-            max_torque_nm: self.max_torque_nm(speed_radps),
-            loss_torque_nm: p_loss_pa * self.two_rotor_volume_m3,
+            self.max_torque_nm(speed_radps),
+            p_loss_pa * self.two_rotor_volume_m3,
             e,
-        }
+        )
     }
 
     #[inline]

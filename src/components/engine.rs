@@ -22,6 +22,8 @@ mod willans;
 pub use map::{MapEngine, MapEngineParams, MapSpeedPoint};
 pub use willans::{WillansEngine, WillansParams};
 
+use crate::components::polynomial::Polynomial;
+
 /// An engine seen from its crankshaft.
 pub trait Engine {
     /// The engine at one crank speed.
@@ -90,6 +92,14 @@ pub trait Engine {
     /// could undercut it. The default never says so.
     fn fuel_quasiconvex_in_speed(&self) -> bool {
         false
+    }
+
+    /// The full-load torque as a polynomial in crank speed, when the model
+    /// has one: T_max(ω) = max(0, min(p(ω), cap)) on [ω_idle, ω_max] (what
+    /// [`Engine::max_torque_nm`] gives, to rounding), for wide-open-throttle
+    /// runs that fold a gearbox's ratios into it. The default has none.
+    fn full_load_polynomial(&self) -> Option<FullLoadPolynomial<'_>> {
+        None
     }
 
     /// Calls `visitor` with the concrete engine: itself, or the model an
@@ -171,6 +181,10 @@ impl<E: Engine> Engine for &E {
         (**self).fuel_quasiconvex_in_speed()
     }
 
+    fn full_load_polynomial(&self) -> Option<FullLoadPolynomial<'_>> {
+        (**self).full_load_polynomial()
+    }
+
     fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {
         (**self).visit(visitor)
     }
@@ -200,6 +214,16 @@ pub trait EngineAtSpeed: Copy {
     fn efficiency(&self, torque_nm: f64) -> f64 {
         torque_nm * self.speed_radps() / self.fuel_power_w(torque_nm)
     }
+}
+
+/// A full-load torque curve given as a polynomial in crank speed
+/// ([`Engine::full_load_polynomial`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FullLoadPolynomial<'a> {
+    /// p(ω), N·m for ω in rad/s (before the cap).
+    pub torque_nm: &'a Polynomial,
+    /// Torque cap, N·m (+∞ for none).
+    pub cap_nm: f64,
 }
 
 /// Fuel power affine in brake torque at one speed: P_f = (T + T_loss)·k.
@@ -477,6 +501,10 @@ impl Engine for EngineModel {
 
     fn fuel_quasiconvex_in_speed(&self) -> bool {
         each_model!(EngineModel, self, e => e.fuel_quasiconvex_in_speed())
+    }
+
+    fn full_load_polynomial(&self) -> Option<FullLoadPolynomial<'_>> {
+        each_model!(EngineModel, self, e => e.full_load_polynomial())
     }
 
     fn visit<V: EngineVisitor>(&self, visitor: V) -> V::Output {

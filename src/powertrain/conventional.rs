@@ -14,9 +14,9 @@
 //! step costs nothing. Nothing here allocates or builds errors per step.
 
 use super::{
-    run_steps, CycleTotals, Machine, Mode, Pass, Powertrain, PowertrainMasses, StepLosses,
-    StepOutcome, StepRecord, StepServer, Storage, TraceColumns, Traction, TractionVisitor,
-    WheelDemand,
+    run_steps, CycleTotals, EnvelopeParts, FullLoadEnvelope, Machine, Mode, Pass, Powertrain,
+    PowertrainMasses, StepLosses, StepOutcome, StepRecord, StepServer, Storage, TraceColumns,
+    Traction, TractionVisitor, WheelDemand,
 };
 use crate::components::engine::{Engine, EngineAtSpeed, EngineModel, EngineVisitor};
 use crate::components::transmission::{Gearbox, Shift, Transmission};
@@ -730,6 +730,28 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
 
     fn max_tractive_force_in_gear_n(&self, gear: usize, speed_mps: f64, r_w: f64) -> Option<f64> {
         (gear < self.gearbox.gear_count()).then(|| self.full_load_force_n(gear, speed_mps, r_w))
+    }
+
+    /// With `economy` shift and an engine whose full load is a polynomial.
+    fn full_load_envelope(&self, r_w: f64, scale: f64) -> Option<FullLoadEnvelope> {
+        if self.control.shift != Shift::Economy {
+            return None;
+        }
+        let launch = self.launch_speed_radps;
+        let parts = EnvelopeParts {
+            full_load: self.engine.full_load_polynomial()?,
+            speeds_radps: (
+                self.engine.idle_speed_radps(),
+                self.engine.max_speed_radps(),
+            ),
+            peak_torque_nm: self.engine.peak_torque().torque_nm,
+            launch: (launch, self.engine.max_torque_nm(launch)),
+            accessory_w: self.accessory_w,
+            efficiency: self.gearbox.efficiency(),
+            wheel_radius_m: r_w,
+        };
+        let ratios = (0..self.gearbox.gear_count()).map(|gear| self.gearbox.ratio(gear));
+        FullLoadEnvelope::new(&parts, ratios, scale)
     }
 
     /// The powertrain with its engine as the concrete model (dispatched

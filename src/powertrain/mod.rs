@@ -17,11 +17,13 @@
 pub mod control;
 pub mod conventional;
 pub mod electric;
+mod envelope;
 pub mod parallel;
 mod runner;
 
 pub use conventional::{Conventional, ConventionalControl};
 pub use electric::{Electric, ElectricalSettings};
+pub use envelope::{EnvelopeParts, FullLoadEnvelope};
 pub use parallel::Parallel;
 pub use runner::{run_steps, EachPass, PassRunner, PassesVisitor, StepRecord};
 
@@ -65,6 +67,16 @@ pub trait Traction {
         wheel_radius_m: f64,
     ) -> Option<f64> {
         (gear == 0).then(|| self.max_tractive_force_n(speed_mps, wheel_radius_m))
+    }
+
+    /// The best gear's full-load force as polynomials in road speed, every
+    /// force times `scale`, where the powertrain has them (an engine whose
+    /// full load is a polynomial, through a stepped gearbox, choosing the
+    /// strongest gear): [`Traction::max_tractive_force_n`] to rounding, for
+    /// the wide-open-throttle runs. The default has none.
+    fn full_load_envelope(&self, wheel_radius_m: f64, scale: f64) -> Option<FullLoadEnvelope> {
+        let _ = (wheel_radius_m, scale);
+        None
     }
 
     /// Hands `visitor` this powertrain as a wide-open-throttle test sees it:
@@ -791,6 +803,10 @@ impl Traction for AnyPowertrain {
         wheel_radius_m: f64,
     ) -> Option<f64> {
         dispatch!(self, pt => pt.max_tractive_force_in_gear_n(gear, speed_mps, wheel_radius_m))
+    }
+
+    fn full_load_envelope(&self, wheel_radius_m: f64, scale: f64) -> Option<FullLoadEnvelope> {
+        dispatch!(self, pt => pt.full_load_envelope(wheel_radius_m, scale))
     }
 
     fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {

@@ -153,14 +153,37 @@ pub fn acceleration_run(
 ) {
     let r_w = road.wheel_radius_m();
     let per_inertia_kg = 1.0 / (mass_kg * road.inertia_factor());
+    let resistance_n = |v: f64| road.moving_terms(v, 0.0, 1.0).force_n(mass_kg);
+    // The speed gained over a step from `v`: with the powertrain's envelope,
+    // its forces come scaled by Δt/(m·(1 + δ)) already.
+    let scale = test.dt_s * per_inertia_kg;
+    match traction.full_load_envelope(r_w, scale) {
+        Some(envelope) => euler_run(test, until_mps, &mut observe, |v| {
+            envelope.force(v) - resistance_n(v) * scale
+        }),
+        None => euler_run(test, until_mps, &mut observe, |v| {
+            (traction.max_tractive_force_n(v, r_w) - resistance_n(v)) * per_inertia_kg * test.dt_s
+        }),
+    }
+}
+
+/// Explicit Euler from rest with the speed gained per step `gain(v)`
+/// (m/s) until `until_mps`, the test's time limit or a step that gains
+/// nothing, handing every step to `observe`.
+#[inline(always)]
+fn euler_run(
+    test: &PerformanceTest,
+    until_mps: f64,
+    observe: &mut impl FnMut(WotStep),
+    gain: impl Fn(f64) -> f64,
+) {
     let (mut t, mut v) = (0.0, 0.0);
     while v < until_mps && t < test.max_time_s {
-        let resistance_n = road.moving_terms(v, 0.0, 1.0).force_n(mass_kg);
-        let accel = (traction.max_tractive_force_n(v, r_w) - resistance_n) * per_inertia_kg;
-        if accel <= 0.0 {
+        let gained = gain(v);
+        if gained <= 0.0 {
             break;
         }
-        let v_next = v + accel * test.dt_s;
+        let v_next = v + gained;
         observe(WotStep {
             t_start_s: t,
             dt_s: test.dt_s,

@@ -3,6 +3,7 @@
 
 use pevsize::components::engine::{Engine, EngineModel, PeakTorque, WillansEngine};
 use pevsize::powertrain::{AnyPowertrain, Control, Conventional, Powertrain, Traction};
+use pevsize::sim::performance::acceleration_times;
 use pevsize::sim::PreparedCycle;
 use pevsize::{DriveCycle, Scheme, Vehicle};
 use std::fs;
@@ -657,9 +658,29 @@ proptest::proptest! {
 
 /// Asserts the best full-load force of `car` is, at every speed up to its
 /// limit, the most of its gears' full-load forces (and 0), to rounding.
+/// A powertrain's full-load force without its envelope.
+struct WithoutEnvelope<'a, T>(&'a T);
+
+impl<T: Traction> Traction for WithoutEnvelope<'_, T> {
+    fn max_tractive_force_n(&self, speed_mps: f64, r_w: f64) -> f64 {
+        self.0.max_tractive_force_n(speed_mps, r_w)
+    }
+
+    fn speed_limit_mps(&self, r_w: f64) -> f64 {
+        self.0.speed_limit_mps(r_w)
+    }
+}
+
+/// The best gear's full-load force is the strongest gear's at every speed,
+/// and so is the envelope's (scaled by 3, unscaled here); the acceleration
+/// times on the envelope are those on the force (the rounding of 1300
+/// Euler steps apart).
 fn best_gear_at_full_load_is_the_strongest(what: &str, car: &Vehicle) {
     let pt = car.powertrain.as_ref().unwrap();
     let r_w = car.glider.wheel_radius_m;
+    let envelope = pt
+        .full_load_envelope(r_w, 3.0)
+        .expect("a Willans car has one");
     let limit_mps = pt.speed_limit_mps(r_w);
     let mut v = 0.05;
     while v < limit_mps {
@@ -667,11 +688,25 @@ fn best_gear_at_full_load_is_the_strongest(what: &str, car: &Vehicle) {
             .filter_map(|gear| pt.max_tractive_force_in_gear_n(gear, v, r_w))
             .fold(0.0, f64::max);
         let best = pt.max_tractive_force_n(v, r_w);
-        assert!(
-            (best - strongest).abs() <= 1e-12 * strongest.max(1.0),
-            "{what} at {v} m/s: best {best} N, strongest gear {strongest} N"
-        );
+        let enveloped = envelope.force(v) / 3.0;
+        for (name, force) in [("best", best), ("envelope", enveloped)] {
+            assert!(
+                (force - strongest).abs() <= 1e-12 * strongest.max(1.0),
+                "{what} at {v} m/s: {name} {force} N, strongest gear {strongest} N"
+            );
+        }
         v += 0.1;
+    }
+    let targets = [26.8224, 27.7778, 22.352, 31.2928];
+    let (m, test) = (car.test_mass_kg(), &car.performance_test);
+    let times = acceleration_times(pt, &car.glider, m, test, targets);
+    let forced = acceleration_times(&WithoutEnvelope(pt), &car.glider, m, test, targets);
+    for (t, f) in times.iter().zip(&forced) {
+        let (t, f) = (t.unwrap(), f.unwrap());
+        assert!(
+            (t - f).abs() <= 1e-8 * f,
+            "{what}: {t} s on the envelope, {f} s"
+        );
     }
 }
 

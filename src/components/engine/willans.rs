@@ -20,7 +20,9 @@
 
 use std::f64::consts::PI;
 
-use super::{find_peak_torque, Engine, PeakTorque, SpeedPoint, FUEL_TEST_MARGIN};
+use super::{
+    find_peak_torque, Engine, FullLoadPolynomial, PeakTorque, SpeedPoint, FUEL_TEST_MARGIN,
+};
 use crate::components::polynomial::Polynomial;
 use crate::error::{require_positive, Error, Result};
 use crate::units::{PA_PER_BAR, RADPS_PER_RPM};
@@ -251,6 +253,13 @@ impl Engine for WillansEngine {
 
     fn fuel_quasiconvex_in_speed(&self) -> bool {
         self.fuel_quasiconvex
+    }
+
+    fn full_load_polynomial(&self) -> Option<FullLoadPolynomial<'_>> {
+        Some(FullLoadPolynomial {
+            torque_nm: &self.full_load_nm,
+            cap_nm: self.torque_cap_nm,
+        })
     }
 
     fn max_speed_radps(&self) -> f64 {

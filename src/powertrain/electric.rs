@@ -140,17 +140,22 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
         let (max_dis_w, max_chg_w) = (pack.max_discharge_w, pack.max_charge_w);
         let acc_w = self.electrical.accessory_w;
         let (mut torque, mut motor_w) = (0.0, 0.0);
+        // Whether the battery's limits cut the torque asked: the step is
+        // battery-limited whatever the rounding of the cut torque's power.
+        let mut cut = false;
         if speed > 0.0 && speed <= self.motor.max_speed_radps() {
             let line = self.motor.at_speed(speed);
             torque = torque_nm.clamp(-line.max_torque_nm(), line.max_torque_nm());
             motor_w = line.electrical_power_w(torque);
             if motor_w + acc_w > max_dis_w {
+                cut = true;
                 torque = line
                     .torque_for_power_nm(max_dis_w - acc_w)
                     .max(0.0)
                     .min(torque);
                 motor_w = line.electrical_power_w(torque);
             } else if motor_w + acc_w < -max_chg_w {
+                cut = true;
                 torque = line
                     .torque_for_power_nm(-max_chg_w - acc_w)
                     .min(0.0)
@@ -167,7 +172,7 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
             motor_speed_radps: speed,
             motor_torque_nm: torque,
             motor_electrical_w: motor_w,
-            battery_limited: battery.limited || terminal_w < asked_w,
+            battery_limited: cut || battery.limited || terminal_w < asked_w,
             battery_share: if asked_w > 0.0 {
                 terminal_w / asked_w
             } else {
@@ -354,5 +359,56 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
         let speed = self.reduction.input_speed_radps(0, speed_mps, r_w);
         let torque = full_load_torque_nm(&self.motor, speed, electrical_w, covered);
         self.reduction.wheel_force_n(0, torque, r_w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::powertrain::AnyPowertrain;
+
+    /// A torque whose electrical power the battery cannot deliver is cut to
+    /// the limit and the step is battery-limited, whatever the rounding of
+    /// the cut torque's power; a torque well within is served as asked.
+    #[test]
+    fn a_torque_the_battery_cannot_feed_is_cut_and_flagged() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/bev_6to1.toml");
+        let car = crate::Vehicle::from_file(&path).unwrap();
+        let Some(AnyPowertrain::Electric(bev)) = &car.powertrain else {
+            panic!("bev_6to1.toml is electric");
+        };
+        let (mut cut, mut within) = (0, 0);
+        for i in 0..2000 {
+            // Just above the window's bottom, which limits the discharge.
+            let soc = bev.window.min + 1e-6 * f64::from(1 + i % 97);
+            let speed = 20.0 + 0.37 * f64::from(i % 1500);
+            if speed > bev.motor.max_speed_radps() {
+                continue;
+            }
+            let pack = bev.battery.pack_state(soc, bev.window, 1.0);
+            let line = bev.motor.at_speed(speed);
+            let limit_nm =
+                line.torque_for_power_nm(pack.max_discharge_w - bev.electrical.accessory_w);
+            for (torque_nm, limited) in [(1.02 * limit_nm, true), (0.5 * limit_nm, false)] {
+                if torque_nm > line.max_torque_nm() || limit_nm <= 0.0 {
+                    continue;
+                }
+                let step = bev.electric_point(speed, torque_nm, &pack, soc, 1.0);
+                assert_eq!(
+                    step.battery_limited, limited,
+                    "{speed} rad/s, {torque_nm} N·m"
+                );
+                assert!(step.motor_torque_nm <= torque_nm);
+                if limited {
+                    cut += 1;
+                } else {
+                    within += 1;
+                    assert_eq!(step.motor_torque_nm, torque_nm);
+                }
+            }
+        }
+        assert!(cut > 500 && within > 500, "{cut} cut, {within} within");
     }
 }

@@ -200,20 +200,24 @@ fn random_pack(
         })
 }
 
-/// A change of the starting SOC far above the skipped passes' SOC error.
-const NUDGE_SOC: f64 = 1e-7;
+/// A change of the starting SOC above the skipped passes' SOC error (which
+/// reaches about 10⁻⁶ after a few passes near a LiFePO4 pack's knee).
+const NUDGE_SOC: f64 = 1e-5;
 
 /// Whether the all-passes figures of `pack` on `base` stay within
-/// [`TOLERANCE`] when its window top is lowered by [`NUDGE_SOC`]. They do
-/// not where a range ends at a step the battery only just cannot serve: the
-/// range then moves by a whole pass when the SOC there moves by 10⁻⁹, and
-/// no method but the all-passes run itself agrees with it.
+/// [`TOLERANCE`] when its window top is lowered or raised by [`NUDGE_SOC`].
+/// They do not where the last pass's SOC only just reaches the window
+/// bottom at a dip that regeneration lifts again: the range then moves by
+/// part of a pass when the SOC there moves by less than the skipped passes'
+/// error, and no method but the all-passes run itself agrees with it.
 fn conditioned(base: &str, pack: &Pack) -> bool {
     let a = figures(&pack.on(base, 0.0), Depletion::Exact);
-    let b = figures(&pack.on(base, NUDGE_SOC), Depletion::Exact);
-    a.iter()
-        .zip(&b)
-        .all(|((_, x), (_, y))| (x - y).abs() <= TOLERANCE * x.abs().max(y.abs()) + 1e-12)
+    [NUDGE_SOC, -NUDGE_SOC].iter().all(|&nudge| {
+        let b = figures(&pack.on(base, nudge), Depletion::Exact);
+        a.iter()
+            .zip(&b)
+            .all(|((_, x), (_, y))| (x - y).abs() <= TOLERANCE * x.abs().max(y.abs()) + 1e-12)
+    })
 }
 
 /// Checks `pack` on `base` with [`first_difference`], setting aside a pack
@@ -299,25 +303,22 @@ fn a_range_run_ends_where_the_soc_reaches_the_window_bottom() {
     }
 }
 
-/// Small BEV packs under a heavy accessory load whose range ends at a step
-/// the battery only just cannot serve: lowering the window top by 10⁻⁷
-/// moves the all-passes range by a pass, and the random-pack tests would
-/// set them aside. Which loads do so turns on the last bits of the
-/// powertrain's arithmetic, so the test asks it of some among forty nearby
-/// loads (about a quarter of them); the shipped pack is conditioned.
+/// A small BEV pack under a heavy accessory load whose last UDDS pass dips
+/// to the window bottom 69 m before it crosses it: the SOC the skipped
+/// passes leave it at, 1.4·10⁻⁶ low, moves the range by those 69 m
+/// (0.19 %), and the random-pack tests would set it aside; the shipped
+/// pack is conditioned.
 #[test]
-fn a_range_ending_where_the_battery_only_just_fails_is_ill_conditioned() {
-    let ill = (0..40)
-        .map(|i| Pack {
-            series: 74,
-            parallel: 2,
-            soc_min: 0.05,
-            soc_max: 0.8,
-            accessory_w: 2850.0 + 0.0777 * f64::from(i),
-        })
-        .filter(|pack| !conditioned("bev_6to1.toml", pack))
-        .count();
-    assert!(ill > 0, "no ill-conditioned pack among 40");
+fn a_range_ending_at_a_dip_to_the_window_bottom_is_ill_conditioned() {
+    let pack = Pack {
+        series: 74,
+        parallel: 2,
+        soc_min: 0.05,
+        soc_max: 0.8,
+        accessory_w: 2853.3839,
+    };
+    assert!(first_difference(&pack.on("bev_6to1.toml", 0.0)).is_some());
+    assert!(!conditioned("bev_6to1.toml", &pack));
     let shipped = Pack {
         series: 105,
         parallel: 7,

@@ -165,7 +165,9 @@ fn a_pack_too_small_for_the_demand_reports_limited_steps_not_nan() {
     let us06 = &report.cycles[3].1;
     let electric = us06.electric.as_ref().unwrap();
     assert!(electric.battery_limited_steps > 0, "{electric:?}");
-    assert!(us06.trace_miss_steps >= electric.battery_limited_steps);
+    // The limited steps include braking the pack cannot take back, which
+    // misses nothing; the drive it cannot feed misses the trace.
+    assert!(us06.trace_miss_steps > 0, "{us06:?}");
     assert!(us06.trace_miss_energy_wh > 0.0 && us06.trace_miss_energy_wh.is_finite());
     assert!(electric.electricity_dc_wh_per_km.is_finite() && us06.range_km.is_finite());
     let json = serde_json::to_string(&report).unwrap();

@@ -365,3 +365,12 @@ impl std::str::FromStr for Vehicle {
         crate::config::vehicle_from_text(text)
     }
 }
+
+/// A vehicle file shipped in `vehicles/`, loaded, for unit tests.
+#[cfg(test)]
+pub(crate) fn shipped(file: &str) -> Vehicle {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("vehicles")
+        .join(file);
+    Vehicle::from_file(&path).unwrap()
+}

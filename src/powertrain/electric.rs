@@ -364,8 +364,6 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
 
 #[cfg(test)]
 mod tests {
-    use std::path::Path;
-
     use super::*;
     use crate::powertrain::AnyPowertrain;
 
@@ -374,8 +372,7 @@ mod tests {
     /// the cut torque's power; a torque well within is served as asked.
     #[test]
     fn a_torque_the_battery_cannot_feed_is_cut_and_flagged() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/bev_6to1.toml");
-        let car = crate::Vehicle::from_file(&path).unwrap();
+        let car = crate::vehicle::shipped("bev_6to1.toml");
         let Some(AnyPowertrain::Electric(bev)) = &car.powertrain else {
             panic!("bev_6to1.toml is electric");
         };

@@ -340,8 +340,6 @@ impl Controller for Ecms {
 
 #[cfg(test)]
 mod tests {
-    use std::path::Path;
-
     use super::*;
     use crate::components::battery::Battery;
     use crate::powertrain::parallel::StepOffer;
@@ -388,8 +386,7 @@ mod tests {
 
     #[test]
     fn the_bounds_change_no_choice() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/phev.toml");
-        let car = crate::Vehicle::from_file(&path).unwrap();
+        let car = crate::vehicle::shipped("phev.toml");
         let Some(AnyPowertrain::Parallel(phev)) = &car.powertrain else {
             panic!("phev.toml is a parallel hybrid");
         };

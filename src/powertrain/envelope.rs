@@ -34,9 +34,11 @@ struct GearCurve {
 pub struct FullLoadEnvelope {
     /// The gears, first gear first (ratios falling).
     gears: Vec<GearCurve>,
-    /// Road speed below which first gear slips, m/s, and its scaled force
-    /// then (`None`: no full-load torque at the launch speed).
-    launch: (f64, Option<f64>),
+    /// Road speed below which first gear slips, m/s.
+    slip_below_mps: f64,
+    /// First gear's scaled force while it slips (`None`: no full-load
+    /// torque at the launch speed).
+    slip_force: Option<f64>,
     /// Scaled accessory power through the driveline, P_acc·η.
     accessory: f64,
 }
@@ -51,8 +53,10 @@ pub struct EnvelopeParts<'a> {
     pub speeds_radps: (f64, f64),
     /// The engine's peak torque, N·m.
     pub peak_torque_nm: f64,
-    /// Clutch launch speed, rad/s, and the full-load torque there, N·m.
-    pub launch: (f64, f64),
+    /// Clutch launch speed, rad/s.
+    pub launch_speed_radps: f64,
+    /// The full-load torque at the launch speed, N·m.
+    pub launch_torque_nm: f64,
     /// Accessory load on the engine, W.
     pub accessory_w: f64,
     /// Driveline efficiency.
@@ -75,14 +79,15 @@ impl FullLoadEnvelope {
         let r_w = parts.wheel_radius_m;
         let peak_nm = parts.peak_torque_nm * (1.0 + 1e-9);
         let mut gears = Vec::new();
-        let mut launch = (0.0, None);
+        let (mut slip_below_mps, mut slip_force) = (0.0, None);
         for (gear, ratio) in ratios.enumerate() {
             let force_per_nm = ratio * parts.efficiency / r_w * scale;
             let radps_per_mps = ratio / r_w;
             if gear == 0 {
-                let (speed, torque_nm) = parts.launch;
+                let (speed, torque_nm) = (parts.launch_speed_radps, parts.launch_torque_nm);
                 let force = (torque_nm - parts.accessory_w / speed) * force_per_nm;
-                launch = (speed / radps_per_mps, (torque_nm > 0.0).then_some(force));
+                slip_below_mps = speed / radps_per_mps;
+                slip_force = (torque_nm > 0.0).then_some(force);
             }
             let mut per_power = force_per_nm;
             let folded = torque
@@ -102,7 +107,8 @@ impl FullLoadEnvelope {
         }
         Some(FullLoadEnvelope {
             gears,
-            launch,
+            slip_below_mps,
+            slip_force,
             accessory: parts.accessory_w * parts.efficiency * scale,
         })
     }
@@ -119,8 +125,8 @@ impl FullLoadEnvelope {
             if curve.bound <= best {
                 break;
             }
-            let force = if gear == 0 && speed_mps < self.launch.0 {
-                match self.launch.1 {
+            let force = if gear == 0 && speed_mps < self.slip_below_mps {
+                match self.slip_force {
                     Some(force) => force,
                     None => continue,
                 }

@@ -130,10 +130,10 @@ pub fn cycle_runs(
     method: Depletion,
     minimiser: Minimiser,
 ) -> Result<Option<(CdRun, CsRun)>> {
-    let method = pt.hybrid().is_some_and(|h| h.plug_in).then_some(method);
-    let Some(runs) = CycleRuns::new(pt, forces, mass_kg, r_w, method, Some(minimiser)) else {
+    let Some(mut runs) = CycleRuns::new(pt, forces, mass_kg, r_w, None, Some(minimiser)) else {
         return Ok(None);
     };
+    runs.depletion = runs.setup.plug_in.then_some(method);
     let (cd, cs) = pt.visit_passes(forces, runs);
     let cd = cd.transpose()?.unwrap_or_default();
     Ok(cs.map(|cs| (cd, cs)))

@@ -15,6 +15,10 @@ use crate::error::{Error, Result};
 #[serde(try_from = "Vec<f64>")]
 pub struct Polynomial {
     coefficients: Vec<f64>,
+    /// The coefficients padded with zeros to three, when there are at most
+    /// three: evaluated inline, with no length dispatch (the hot path of
+    /// every cycle step; every shipped fit is at most a quadratic).
+    quadratic: Option<[f64; 3]>,
 }
 
 impl Polynomial {
@@ -30,17 +34,31 @@ impl Polynomial {
                 format!("coefficients must be finite, got {bad}"),
             ));
         }
-        Ok(Polynomial { coefficients })
+        Ok(Polynomial::from_finite(coefficients))
+    }
+
+    /// The polynomial of `coefficients` (non-empty, finite).
+    fn from_finite(coefficients: Vec<f64>) -> Self {
+        let quadratic = match coefficients.as_slice() {
+            [a] => Some([*a, 0.0, 0.0]),
+            [a, b] => Some([*a, *b, 0.0]),
+            [a, b, c] => Some([*a, *b, *c]),
+            _ => None,
+        };
+        Polynomial {
+            coefficients,
+            quadratic,
+        }
     }
 
     /// The value at `x` (Horner's rule; no allocation).
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        // Short polynomials unrolled: the hot path of every cycle step.
+        // A zero padding coefficient changes no bit: c + x·0 = c.
+        if let Some([a, b, c]) = self.quadratic {
+            return a + x * (b + x * c);
+        }
         match self.coefficients.as_slice() {
-            [a] => *a,
-            [a, b] => a + x * b,
-            [a, b, c] => a + x * (b + x * c),
             [a, b, c, d] => a + x * (b + x * (c + x * d)),
             [a, b, c, d, e] => a + x * (b + x * (c + x * (d + x * e))),
             all => all.iter().rev().fold(0.0, |acc, &c| acc * x + c),
@@ -61,22 +79,20 @@ impl Polynomial {
             .skip(1)
             .map(|(power, c)| power as f64 * c)
             .collect();
-        Polynomial {
-            coefficients: if coefficients.is_empty() {
-                vec![0.0]
-            } else {
-                coefficients
-            },
-        }
+        Polynomial::from_finite(if coefficients.is_empty() {
+            vec![0.0]
+        } else {
+            coefficients
+        })
     }
 
     /// x·p(x).
     pub fn times_x(&self) -> Polynomial {
-        Polynomial {
-            coefficients: std::iter::once(0.0)
+        Polynomial::from_finite(
+            std::iter::once(0.0)
                 .chain(self.coefficients.iter().copied())
                 .collect(),
-        }
+        )
     }
 
     /// Bounds (lowest, highest) that hold the polynomial's values for every

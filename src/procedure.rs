@@ -27,8 +27,10 @@
 //! [`Procedure::prepare`] turns the cycles once into shared kinematics
 //! ([`PreparedCycle`]) for a scheme and step.
 
-use std::sync::Arc;
+use std::borrow::Cow;
+use std::sync::{Arc, OnceLock};
 
+use crate::components::{CycleForces, Glider};
 use crate::cycle::{DriveCycle, StandardCycle, FOUR_CYCLE};
 use crate::error::{Error, Result};
 use crate::kinematics::{Kinematics, Scheme};
@@ -361,6 +363,8 @@ pub struct PreparedCycle {
     pub kinematics: Arc<Kinematics>,
     /// Its phases, in order (empty: none).
     pub phases: Vec<PreparedPhase>,
+    /// The forces on the first glider asked for ([`PreparedCycle::forces`]).
+    forces: OnceLock<(Glider, CycleForces)>,
 }
 
 impl PreparedCycle {
@@ -395,7 +399,23 @@ impl PreparedCycle {
             weight,
             kinematics: Arc::new(Kinematics::new(cycle, scheme)),
             phases: phase_steps(cycle, phases)?,
+            forces: OnceLock::new(),
         })
+    }
+
+    /// The cycle's forces on `glider` ([`CycleForces::new`]). Those on the
+    /// first glider asked for are kept, and every later call with an equal
+    /// glider shares them (a sweep's designs share their glider); any other
+    /// glider's, or those after `kinematics` was replaced, are computed
+    /// afresh.
+    pub fn forces(&self, glider: &Glider) -> Cow<'_, CycleForces> {
+        let compute = || CycleForces::new(self.kinematics.clone(), glider);
+        let (kept_glider, kept) = self.forces.get_or_init(|| (glider.clone(), compute()));
+        if kept_glider == glider && Arc::ptr_eq(kept.kinematics(), &self.kinematics) {
+            Cow::Borrowed(kept)
+        } else {
+            Cow::Owned(compute())
+        }
     }
 
     /// A standard cycle by name, unweighted.
@@ -452,6 +472,34 @@ pub fn weighted_range(pairs: impl IntoIterator<Item = (f64, f64)>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn forces_are_shared_for_one_glider_and_fresh_for_another() {
+        let cycle = PreparedCycle::standard(StandardCycle::Hwfet, Scheme::Midpoint, None).unwrap();
+        let glider = crate::Vehicle::ecocar_glider().glider;
+        let heavier_drag = Glider {
+            quadratic_n_per_mps2: 2.0 * glider.quadratic_n_per_mps2,
+            ..glider.clone()
+        };
+        let fresh = |g: &Glider| CycleForces::new(cycle.kinematics.clone(), g);
+        let first = cycle.forces(&glider);
+        assert!(matches!(first, Cow::Borrowed(_)));
+        assert_eq!(first.terms(), fresh(&glider).terms());
+        assert!(matches!(cycle.forces(&glider), Cow::Borrowed(_)));
+        let other = cycle.forces(&heavier_drag);
+        assert!(matches!(other, Cow::Owned(_)));
+        assert_eq!(other.terms(), fresh(&heavier_drag).terms());
+        assert_ne!(other.terms(), first.terms());
+        let mut replaced = cycle.clone();
+        replaced.kinematics = Arc::new(Kinematics::new(
+            &StandardCycle::Udds.cycle(),
+            Scheme::Midpoint,
+        ));
+        assert_eq!(
+            replaced.forces(&glider).terms().len(),
+            replaced.kinematics.steps().len()
+        );
+    }
 
     #[test]
     fn ecocar_is_the_four_cycle_and_weighted() {

@@ -280,7 +280,7 @@ fn cycle_report<P: Powertrain>(
     pt: &P,
     cycle: &PreparedCycle,
 ) -> Result<CycleReport> {
-    let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
+    let forces = cycle.forces(&vehicle.glider);
     let mut phases = PhaseSplit::new(&cycle.phases);
     if pt.hybrid().is_some() {
         hybrid_cycle(vehicle, pt, &forces)

@@ -4,7 +4,6 @@
 
 use serde::Serialize;
 
-use crate::components::CycleForces;
 use crate::error::{Error, Result};
 use crate::kinematics::StepKind;
 use crate::powertrain::{Powertrain, StepRecord, TraceColumns};
@@ -149,7 +148,7 @@ pub fn trace<P: Powertrain>(
             "a glider has no powertrain to trace",
         ));
     };
-    let forces = CycleForces::new(cycle.kinematics.clone(), &vehicle.glider);
+    let forces = cycle.forces(&vehicle.glider);
     let columns = pt.trace_columns();
     let g_per_j = 1000.0 / (vehicle.fuel.lhv_mj_per_kg * 1e6);
     let mut time_s = 0.0;

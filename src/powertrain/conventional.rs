@@ -173,6 +173,11 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
     /// [quasi-convex in speed](Engine::fuel_quasiconvex_in_speed), no lower
     /// gear could be either, first gear slipping included, and the pricing
     /// stops there.
+    ///
+    /// Inlined: returned through memory, the step's fields were stored one
+    /// by one and loaded in pairs, and the loads waited on a failed store
+    /// forward (about a sixth of a design point's time).
+    #[inline(always)]
     fn drive(
         &self,
         gears: std::ops::Range<usize>,

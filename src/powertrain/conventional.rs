@@ -23,6 +23,14 @@ use crate::components::transmission::{Gearbox, Shift, Transmission};
 use crate::components::{CycleForces, EngineMap};
 use crate::kinematics::{Step, StepKind};
 
+/// Relative width of the bracket the launch speed is found to.
+const LAUNCH_WIDTH: f64 = 4.0 * f64::EPSILON;
+/// Steps of the launch-speed search between bisections.
+const BISECT_EVERY: usize = 4;
+/// Most steps of the launch-speed search: enough bisections alone to take
+/// any bracket to [`LAUNCH_WIDTH`].
+const LAUNCH_STEPS: usize = 64 * BISECT_EVERY;
+
 /// Control settings of a conventional car (`[simulation]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConventionalControl {
@@ -130,7 +138,12 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
     /// Engine speed and point at which first gear delivers clutch torque
     /// `clutch_nm` plus `accessory_w` at lock-up speed `lock_radps`: the
     /// lowest speed in [max(ω_idle, ω_lock), max(ω_launch, ω_lock)] with
-    /// enough torque.
+    /// enough torque, to [`LAUNCH_WIDTH`] of it.
+    ///
+    /// Regula falsi with the Illinois halving on the bracket [a, b], a short
+    /// of torque and b not, with a bisection every [`BISECT_EVERY`] steps:
+    /// about ten model evaluations where bisection took sixty, one waiting
+    /// on the last.
     fn launch_point(
         &self,
         clutch_nm: f64,
@@ -151,16 +164,38 @@ impl<E: Engine, T: Transmission> Conventional<E, T> {
         if hi <= lo || surplus(&high_point) < 0.0 {
             return None;
         }
-        let (mut a, mut b) = (lo, hi);
-        for _ in 0..60 {
-            let mid = 0.5 * (a + b);
-            if surplus(&self.engine.at_speed(mid)) >= 0.0 {
-                b = mid;
-            } else {
-                a = mid;
+        let (mut a, mut surplus_a) = (lo, surplus(&low_point));
+        let (mut b, mut surplus_b, mut point_b) = (hi, surplus(&high_point), high_point);
+        let mut enough_last = None;
+        for step in 0..LAUNCH_STEPS {
+            if b - a <= LAUNCH_WIDTH * b {
+                break;
             }
+            let falsi = b - surplus_b * (b - a) / (surplus_b - surplus_a);
+            let x = if step % BISECT_EVERY == BISECT_EVERY - 1 || !(falsi > a && falsi < b) {
+                0.5 * (a + b)
+            } else {
+                falsi
+            };
+            let point = self.engine.at_speed(x);
+            let surplus_x = surplus(&point);
+            let enough = surplus_x >= 0.0;
+            if enough {
+                (b, surplus_b, point_b) = (x, surplus_x, point);
+            } else {
+                (a, surplus_a) = (x, surplus_x);
+            }
+            // The same end replaced twice: the other end's weight halves.
+            if enough_last == Some(enough) {
+                if enough {
+                    surplus_a *= 0.5;
+                } else {
+                    surplus_b *= 0.5;
+                }
+            }
+            enough_last = Some(enough);
         }
-        Some(self.engine.at_speed(b))
+        Some(point_b)
     }
 
     /// The cheapest way to serve wheel force `force_n` (≥ 0) plus accessory
@@ -764,5 +799,51 @@ impl<E: Engine, T: Transmission> Traction for Conventional<E, T> {
     /// once per test, not at every step).
     fn visit_full_load<V: TractionVisitor>(&self, visitor: V) -> V::Output {
         self.engine.visit(ConcreteFullLoad { pt: self, visitor })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::powertrain::AnyPowertrain;
+
+    /// The launch speed is the lowest in its bracket with enough torque: it
+    /// delivers, and a speed 8 ε below it does not, on every
+    /// shipped engine across launch torques and lock-up speeds.
+    #[test]
+    fn the_launch_speed_is_the_lowest_that_delivers() {
+        let mut searched = 0;
+        for file in ["hrv.toml", "hrv_l13a.toml", "hrv_r16a.toml", "hrv_map.toml"] {
+            let car = crate::vehicle::shipped(file);
+            let Some(AnyPowertrain::Conventional(c)) = &car.powertrain else {
+                panic!("{file} is conventional");
+            };
+            let idle = c.engine.idle_speed_radps();
+            let peak_nm = c.engine.peak_torque().torque_nm;
+            for i in 0..400 {
+                let clutch_nm = peak_nm * f64::from(i % 97) / 96.0;
+                let lock_radps = idle * f64::from(i % 7) / 5.0;
+                let accessory_w = c.accessory_w * f64::from(i % 3) / 2.0;
+                let Some(point) = c.launch_point(clutch_nm, accessory_w, lock_radps) else {
+                    continue;
+                };
+                let speed = point.speed_radps();
+                assert!(
+                    torque_surplus_nm(&point, clutch_nm, accessory_w) >= 0.0,
+                    "{file}: {clutch_nm} N·m at {speed} rad/s"
+                );
+                let lo = idle.max(lock_radps);
+                let below = speed * (1.0 - 8.0 * f64::EPSILON);
+                if below > lo {
+                    searched += 1;
+                    let short = c.engine.at_speed(below);
+                    assert!(
+                        torque_surplus_nm(&short, clutch_nm, accessory_w) < 0.0,
+                        "{file}: {clutch_nm} N·m, {below} rad/s delivers too"
+                    );
+                }
+            }
+        }
+        assert!(searched > 100, "{searched} launches searched");
     }
 }

@@ -404,14 +404,14 @@ impl PreparedCycle {
     }
 
     /// The cycle's forces on `glider` ([`CycleForces::new`]). Those on the
-    /// first glider asked for are kept, and every later call with an equal
-    /// glider shares them (a sweep's designs share their glider); any other
-    /// glider's, or those after `kinematics` was replaced, are computed
-    /// afresh.
+    /// first glider asked for are kept, and every later call with a glider
+    /// of the same force terms ([`Glider::same_step_terms`]: a sweep's
+    /// designs, whatever their glider mass) shares them; any other glider's,
+    /// or those after `kinematics` was replaced, are computed afresh.
     pub fn forces(&self, glider: &Glider) -> Cow<'_, CycleForces> {
         let compute = || CycleForces::new(self.kinematics.clone(), glider);
         let (kept_glider, kept) = self.forces.get_or_init(|| (glider.clone(), compute()));
-        if kept_glider == glider && Arc::ptr_eq(kept.kinematics(), &self.kinematics) {
+        if kept_glider.same_step_terms(glider) && Arc::ptr_eq(kept.kinematics(), &self.kinematics) {
             Cow::Borrowed(kept)
         } else {
             Cow::Owned(compute())
@@ -474,7 +474,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn forces_are_shared_for_one_glider_and_fresh_for_another() {
+    fn forces_are_shared_across_glider_masses_and_fresh_for_another_road_load() {
         let cycle = PreparedCycle::standard(StandardCycle::Hwfet, Scheme::Midpoint, None).unwrap();
         let glider = crate::Vehicle::ecocar_glider().glider;
         let heavier_drag = Glider {
@@ -486,6 +486,14 @@ mod tests {
         assert!(matches!(first, Cow::Borrowed(_)));
         assert_eq!(first.terms(), fresh(&glider).terms());
         assert!(matches!(cycle.forces(&glider), Cow::Borrowed(_)));
+        let lighter = Glider {
+            mass_kg: 0.5 * glider.mass_kg,
+            gvwr_kg: 0.5 * glider.gvwr_kg,
+            ..glider.clone()
+        };
+        let shared = cycle.forces(&lighter);
+        assert!(matches!(shared, Cow::Borrowed(_)));
+        assert_eq!(shared.terms(), fresh(&lighter).terms());
         let other = cycle.forces(&heavier_drag);
         assert!(matches!(other, Cow::Owned(_)));
         assert_eq!(other.terms(), fresh(&heavier_drag).terms());

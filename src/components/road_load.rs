@@ -102,6 +102,18 @@ impl Glider {
     /// Default air density, kg/m³.
     pub const DEFAULT_AIR_DENSITY_KG_PER_M3: f64 = 1.2;
 
+    /// Whether `other` gives every step the same force terms
+    /// ([`RoadLoad::step_terms`]): every field equal but the glider's own
+    /// masses (the test mass is applied per pass).
+    pub fn same_step_terms(&self, other: &Glider) -> bool {
+        *self
+            == Glider {
+                mass_kg: self.mass_kg,
+                gvwr_kg: self.gvwr_kg,
+                ..other.clone()
+            }
+    }
+
     /// Force terms with a gravity factor `slope` = C_rr·cos θ + sin θ.
     #[inline]
     fn terms(&self, speed_mps: f64, slope: f64) -> ForceTerms {

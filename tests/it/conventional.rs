@@ -656,8 +656,6 @@ proptest::proptest! {
     }
 }
 
-/// Asserts the best full-load force of `car` is, at every speed up to its
-/// limit, the most of its gears' full-load forces (and 0), to rounding.
 /// A powertrain's full-load force without its envelope.
 struct WithoutEnvelope<'a, T>(&'a T);
 

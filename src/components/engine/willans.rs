@@ -76,11 +76,14 @@ pub struct WillansParams {
 
 /// The uncapped full-load torque (e(c)·p_ma,max − p_loss(c))·V_d/(4π) of
 /// `params` in powers of ω, N·m: the i-th coefficient
-/// (e_i·p_ma,max − p_loss,i)·V_d/(4π)·(S/π)^i.
-fn full_load_polynomial(params: &WillansParams) -> Result<Polynomial> {
+/// (e_i·p_ma,max − p_loss,i)·V_d/(4π)·(S/π)^i, with V_d/(4π) =
+/// `torque_nm_per_pa` (N·m/Pa) and S/π = `piston_m_per_rad` (m/rad).
+fn full_load_polynomial(
+    params: &WillansParams,
+    torque_nm_per_pa: f64,
+    piston_m_per_rad: f64,
+) -> Result<Polynomial> {
     let (e, p_loss) = (params.e.coefficients(), params.p_loss_pa.coefficients());
-    let torque_nm_per_pa = params.displacement_m3 / (4.0 * PI);
-    let piston_m_per_rad = params.stroke_m / PI;
     let mut per_power = 1.0;
     let coefficients = (0..e.len().max(p_loss.len()))
         .map(|i| {
@@ -114,7 +117,9 @@ impl WillansEngine {
                 ),
             ));
         }
-        let full_load_nm = full_load_polynomial(&params)?;
+        let piston_m_per_rad = params.stroke_m / PI;
+        let torque_nm_per_pa = params.displacement_m3 / (4.0 * PI);
+        let full_load_nm = full_load_polynomial(&params, torque_nm_per_pa, piston_m_per_rad)?;
         let mut engine = WillansEngine {
             displacement_m3: params.displacement_m3,
             stroke_m: params.stroke_m,
@@ -125,8 +130,8 @@ impl WillansEngine {
             e: params.e,
             p_loss_pa: params.p_loss_pa,
             mass_kg: params.mass_kg,
-            piston_m_per_rad: params.stroke_m / PI,
-            torque_nm_per_pa: params.displacement_m3 / (4.0 * PI),
+            piston_m_per_rad,
+            torque_nm_per_pa,
             full_load_nm,
             peak_torque: PeakTorque::default(),
             fuel_quasiconvex: false,

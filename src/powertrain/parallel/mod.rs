@@ -434,23 +434,25 @@ impl<B, T, V: PassesVisitor> WithModels<B, T> for SharedPasses<'_, V> {
 }
 
 /// Runs passes over one cycle with its [`CycleGears`], computed for the
-/// first pass and again only for a pass on other wheels.
+/// first pass and again only for a pass at another mass or on other wheels.
 struct SharedGears<'a, E: Engine, M: Motor, B, T> {
     pt: &'a Parallel<E, M, B, T>,
     forces: &'a CycleForces,
-    /// The wheel radius (m) the gears were computed for, and the gears.
-    gears: Option<(f64, CycleGears<'a, E, M>)>,
+    /// The mass (kg) and wheel radius (m) the gears were computed for, and
+    /// the gears.
+    gears: Option<((f64, f64), CycleGears<'a, E, M>)>,
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> PassRunner for SharedGears<'_, E, M, B, T> {
     fn run<O: FnMut(&StepRecord<'_>)>(&mut self, pass: &Pass, observe: O) -> CycleTotals {
-        let (pt, r_w) = (self.pt, pass.wheel_radius_m);
+        let pt = self.pt;
+        let key = (pass.mass_kg, pass.wheel_radius_m);
         if self
             .gears
             .as_ref()
-            .is_none_or(|(radius_m, _)| *radius_m != r_w)
+            .is_none_or(|(computed, _)| *computed != key)
         {
-            self.gears = Some((r_w, pt.cycle_gears(self.forces, r_w)));
+            self.gears = Some((key, pt.cycle_gears(self.forces, key.0, key.1)));
         }
         let gears = self.gears.as_ref().map(|(_, gears)| gears.as_slice());
         pt.serve_pass(self.forces, pass, gears, observe)

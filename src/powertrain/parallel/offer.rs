@@ -3,9 +3,10 @@
 //! machines at that speed, the motor's torque range within the battery's
 //! limits, the electric point and the feasible engine-torque splits.
 //!
-//! The gears' speeds and the machines at them depend on the step's road
-//! speed alone, not on the battery: passes over one cycle may compute them
-//! once ([`GearSpeed`], in step-major order) and share them.
+//! The gears' speeds, the machines at them and the torque the step's wheel
+//! force asks at the gearbox input depend on the step alone, not on the
+//! battery: passes over one cycle at one mass may compute them once
+//! ([`GearAtStep`], in step-major order) and share them.
 
 use super::Parallel;
 use crate::components::battery::{Battery, PackState};
@@ -74,15 +75,38 @@ pub(crate) struct GearSpeed<EA, MA> {
     pub engine: Option<EA>,
 }
 
-/// Gears of steps of a cycle at one wheel radius, step-major, of a
-/// powertrain with engine `E` and motor `M` borrowed for `'a` (`None`: the
-/// motor cannot run at the gear's input speed).
+/// Relative widening of [`GearAtStep::envelope_terminal_w`]: far more than
+/// the rounding of the torque–power conversions it stands for.
+const ENVELOPE_MARGIN: f64 = 1e-9;
+
+/// One gear at one step of a cycle: the input speed and the machines at it,
+/// the input torque the step's wheel force asks, and the terminal powers
+/// beyond which the battery's limits leave the motor its own envelope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GearAtStep<EA, MA> {
+    /// The gear at the step's road speed.
+    pub at: GearSpeed<EA, MA>,
+    /// The wheel force `input_torque_nm` is for, N.
+    pub force_n: f64,
+    /// Torque that force asks at the gearbox input, N·m.
+    pub input_torque_nm: f64,
+    /// Terminal power (motoring, generating) at the motor's full torque,
+    /// widened by [`ENVELOPE_MARGIN`] and checked against the motor's own
+    /// inverse ((+∞, −∞) for a motor without affine lines or at
+    /// standstill), W: a discharge limit above the first (a charge limit
+    /// below the second) leaves the motor its full torque.
+    pub envelope_terminal_w: (f64, f64),
+}
+
+/// Gears of steps of a cycle at one mass and wheel radius, step-major, of
+/// a powertrain with engine `E` and motor `M` borrowed for `'a` (`None`:
+/// the motor cannot run at the gear's input speed).
 pub(crate) type Gears<'a, E, M> =
-    [Option<GearSpeed<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>];
+    [Option<GearAtStep<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>];
 
 /// [`Gears`] of every step of a cycle, owned.
 pub(super) type CycleGears<'a, E, M> =
-    Vec<Option<GearSpeed<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>>;
+    Vec<Option<GearAtStep<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>>;
 
 /// The parallel hybrid at one step, as its energy management sees it: the
 /// powertrain and, when a pass shares them, the step's [`GearSpeed`]s.
@@ -110,16 +134,29 @@ impl<'a, 'g, E: Engine, M: Motor, B: Battery, T: Transmission> StepOffer<'a, 'g,
     ) -> Option<GearState<E::AtSpeed<'a>, M::AtSpeed<'a>>> {
         let pt = self.pt;
         let r_w = demand.wheel_radius_m;
-        let at = match self.gears {
-            Some(gears) => gears[gear]?,
-            None => pt.gear_speed(gear, demand.speed_mps, r_w)?,
+        let input_torque_nm = |force_n| pt.gearbox.input_torque_nm(gear, force_n, r_w);
+        let (at, input_torque_nm, envelope_w) = match self.gears {
+            Some(gears) => {
+                let g = gears[gear]?;
+                let torque_nm = if g.force_n == demand.force_n {
+                    g.input_torque_nm
+                } else {
+                    input_torque_nm(demand.force_n)
+                };
+                (g.at, torque_nm, g.envelope_terminal_w)
+            }
+            None => (
+                pt.gear_speed(gear, demand.speed_mps, r_w)?,
+                input_torque_nm(demand.force_n),
+                NO_ENVELOPE,
+            ),
         };
         Some(GearState {
             gear,
             speed_radps: at.speed_radps,
-            input_torque_nm: pt.gearbox.input_torque_nm(gear, demand.force_n, r_w),
+            input_torque_nm,
             motor: at.motor,
-            motor_range_nm: pt.motor_torque_range(&at.motor, pack),
+            motor_range_nm: pt.motor_torque_range(&at.motor, pack, envelope_w),
             engine: at.engine,
         })
     }
@@ -147,28 +184,53 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         })
     }
 
-    /// Every gear at every step of `forces` on wheels of radius `r_w` (m).
-    pub(super) fn cycle_gears(&self, forces: &CycleForces, r_w: f64) -> CycleGears<'_, E, M> {
-        let steps = forces.kinematics().steps();
+    /// Every gear at every step of `forces` at mass `mass_kg` on wheels of
+    /// radius `r_w` (m).
+    pub(super) fn cycle_gears(
+        &self,
+        forces: &CycleForces,
+        mass_kg: f64,
+        r_w: f64,
+    ) -> CycleGears<'_, E, M> {
         let gear_count = self.gearbox.gear_count();
-        let mut gears = Vec::with_capacity(steps.len() * gear_count);
-        for step in steps {
-            gears.extend((0..gear_count).map(|gear| self.gear_speed(gear, step.speed_mps, r_w)));
+        let mut gears = Vec::with_capacity(forces.kinematics().steps().len() * gear_count);
+        for (step, _, force_n) in forces.steps_at(mass_kg) {
+            gears.extend((0..gear_count).map(|gear| {
+                let at = self.gear_speed(gear, step.speed_mps, r_w)?;
+                Some(GearAtStep {
+                    at,
+                    force_n,
+                    input_torque_nm: self.gearbox.input_torque_nm(gear, force_n, r_w),
+                    envelope_terminal_w: envelope_terminal_w(&at.motor),
+                })
+            }));
         }
         gears
     }
 
     /// The range of motor torque the motor envelope and the battery allow
-    /// at this speed, N·m.
+    /// at this speed, N·m; `envelope_w` ([`GearAtStep::envelope_terminal_w`])
+    /// spares the conversion of a battery limit beyond it.
     #[inline]
-    fn motor_torque_range(&self, line: &impl MotorAtSpeed, pack: &PackState) -> (f64, f64) {
+    fn motor_torque_range(
+        &self,
+        line: &impl MotorAtSpeed,
+        pack: &PackState,
+        (motoring_w, generating_w): (f64, f64),
+    ) -> (f64, f64) {
         let acc = self.electrical.accessory_w;
-        let hi = line
-            .torque_for_power_nm(pack.max_discharge_w - acc)
-            .min(line.max_torque_nm());
-        let lo = line
-            .torque_for_power_nm(-pack.max_charge_w - acc)
-            .max(-line.max_torque_nm());
+        let max_nm = line.max_torque_nm();
+        let (discharge_w, charge_w) = (pack.max_discharge_w - acc, -pack.max_charge_w - acc);
+        let hi = if discharge_w >= motoring_w {
+            max_nm
+        } else {
+            line.torque_for_power_nm(discharge_w).min(max_nm)
+        };
+        let lo = if charge_w <= generating_w {
+            -max_nm
+        } else {
+            line.torque_for_power_nm(charge_w).max(-max_nm)
+        };
         (lo, hi)
     }
 
@@ -193,6 +255,30 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
             terminal_w: motor_w + self.electrical.accessory_w,
             ..HybridStep::default()
         }
+    }
+}
+
+/// No envelope: every battery limit is converted.
+const NO_ENVELOPE: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
+
+/// [`GearAtStep::envelope_terminal_w`] of the motor at one speed: the
+/// electrical power at ± its full torque, widened, where the motor's inverse
+/// confirms that any power beyond maps to a torque beyond ([`NO_ENVELOPE`]
+/// without affine lines, whose conversions are monotone, or at standstill).
+fn envelope_terminal_w(motor: &impl MotorAtSpeed) -> (f64, f64) {
+    if motor.lines().is_none() || motor.speed_radps() <= 0.0 {
+        return NO_ENVELOPE;
+    }
+    let max_nm = motor.max_torque_nm();
+    let widen = |w: f64| w + ENVELOPE_MARGIN * (w.abs() + 1.0);
+    let motoring_w = widen(motor.electrical_power_w(max_nm));
+    let generating_w = -widen(-motor.electrical_power_w(-max_nm));
+    let confirmed = motor.torque_for_power_nm(motoring_w) >= max_nm
+        && motor.torque_for_power_nm(generating_w) <= -max_nm;
+    if confirmed {
+        (motoring_w, generating_w)
+    } else {
+        NO_ENVELOPE
     }
 }
 
@@ -250,5 +336,114 @@ impl<'p, E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer
     #[inline]
     fn accessory_w(&self) -> f64 {
         self.pt.electrical.accessory_w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::components::battery::PackElectrical;
+    use crate::powertrain::AnyPowertrain;
+    use crate::procedure::Procedure;
+
+    fn shipped_phev() -> (crate::Vehicle, Box<Parallel>) {
+        let car = crate::vehicle::shipped("phev.toml");
+        let Some(AnyPowertrain::Parallel(phev)) = car.powertrain.clone() else {
+            panic!("phev.toml is a parallel hybrid");
+        };
+        (car, phev)
+    }
+
+    /// A pack state with these terminal-power limits.
+    fn limits(max_discharge_w: f64, max_charge_w: f64) -> PackState {
+        PackState {
+            electrical: PackElectrical {
+                v_oc: 350.0,
+                r_charge_ohm: 0.1,
+                r_discharge_ohm: 0.1,
+            },
+            max_discharge_w,
+            max_charge_w,
+        }
+    }
+
+    #[test]
+    fn the_envelope_spares_only_conversions_that_change_nothing() {
+        let (car, phev) = shipped_phev();
+        let acc = phev.electrical.accessory_w;
+        let (mut spared, mut converted) = (0, 0);
+        for i in 1..400 {
+            let speed = 0.1 * f64::from(i);
+            let Some(at) = phev.gear_speed(0, speed, car.glider.wheel_radius_m) else {
+                continue;
+            };
+            let envelope = envelope_terminal_w(&at.motor);
+            assert!(
+                envelope.0.is_finite() && envelope.1.is_finite(),
+                "{speed} m/s"
+            );
+            let (motoring_w, generating_w) = envelope;
+            for scale in [
+                0.2,
+                0.999_999,
+                1.0 - 1e-12,
+                1.0,
+                1.0 + 1e-12,
+                1.000_001,
+                5.0,
+            ] {
+                let pack = limits(acc + motoring_w * scale, -(generating_w * scale) - acc);
+                let with = phev.motor_torque_range(&at.motor, &pack, envelope);
+                let without = phev.motor_torque_range(&at.motor, &pack, NO_ENVELOPE);
+                assert_eq!(with, without, "{speed} m/s, limits × {scale}");
+                if pack.max_discharge_w - acc >= motoring_w {
+                    spared += 1;
+                } else {
+                    converted += 1;
+                }
+            }
+        }
+        assert!(
+            spared > 400 && converted > 400,
+            "{spared} spared, {converted} converted"
+        );
+    }
+
+    #[test]
+    fn a_shared_gear_is_the_gear_computed_for_its_step() {
+        let (car, phev) = shipped_phev();
+        let r_w = car.glider.wheel_radius_m;
+        let mass_kg = car.test_mass_kg();
+        let cycle = Procedure::preset("ecocar")
+            .unwrap()
+            .prepare(car.simulation.scheme, None)
+            .unwrap();
+        let forces = crate::components::CycleForces::new(cycle[0].kinematics.clone(), &car.glider);
+        let gears = phev.cycle_gears(&forces, mass_kg, r_w);
+        let n = phev.gearbox.gear_count();
+        let pack = phev.battery.pack_state(0.3, phev.window, 1.0);
+        let mut compared = 0;
+        for (k, (step, _, force_n)) in forces.steps_at(mass_kg).enumerate() {
+            // The step's own force, and another (as regeneration asks).
+            for force_n in [force_n, 0.5 * force_n] {
+                let demand = WheelDemand {
+                    force_n,
+                    speed_mps: step.speed_mps,
+                    wheel_radius_m: r_w,
+                };
+                let shared = StepOffer::new(&phev, Some(&gears[k * n..(k + 1) * n]));
+                let alone = StepOffer::new(&phev, None);
+                for gear in 0..n {
+                    let got = shared.config(gear, &demand, &pack);
+                    assert_eq!(
+                        got,
+                        alone.config(gear, &demand, &pack),
+                        "step {k} gear {gear}"
+                    );
+                    compared += usize::from(got.is_some());
+                }
+            }
+        }
+        assert!(compared > 2000, "{compared}");
     }
 }

@@ -14,6 +14,7 @@ use crate::components::engine::{Engine, EngineAtSpeed, FuelLine};
 use crate::components::motor::{Motor, MotorAtSpeed, MotorLines};
 use crate::components::transmission::Transmission;
 use crate::components::CycleForces;
+use crate::kinematics::StepKind;
 use crate::powertrain::control::{HybridStep, SplitConfig, SplitOffer};
 use crate::powertrain::{Mode, WheelDemand};
 
@@ -100,7 +101,8 @@ pub(crate) struct GearAtStep<EA, MA> {
 
 /// Gears of steps of a cycle at one mass and wheel radius, step-major, of
 /// a powertrain with engine `E` and motor `M` borrowed for `'a` (`None`:
-/// the motor cannot run at the gear's input speed).
+/// the motor cannot run at the gear's input speed, or a standstill step;
+/// a braking step's gears have no engine).
 pub(crate) type Gears<'a, E, M> =
     [Option<GearAtStep<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>];
 
@@ -172,11 +174,24 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         speed_mps: f64,
         r_w: f64,
     ) -> Option<GearSpeed<E::AtSpeed<'_>, M::AtSpeed<'_>>> {
+        self.gear_speed_with(gear, speed_mps, r_w, true)
+    }
+
+    /// [`Parallel::gear_speed`], the engine left out unless `with_engine`.
+    #[inline(always)]
+    fn gear_speed_with(
+        &self,
+        gear: usize,
+        speed_mps: f64,
+        r_w: f64,
+        with_engine: bool,
+    ) -> Option<GearSpeed<E::AtSpeed<'_>, M::AtSpeed<'_>>> {
         let speed = self.gearbox.input_speed_radps(gear, speed_mps, r_w);
         let motor_ok = speed <= self.motor.max_speed_radps();
         let motor = motor_ok.then(|| self.motor.at_speed(speed))?;
-        let engine_ok =
-            speed >= self.engine.idle_speed_radps() && speed <= self.engine.max_speed_radps();
+        let engine_ok = with_engine
+            && speed >= self.engine.idle_speed_radps()
+            && speed <= self.engine.max_speed_radps();
         Some(GearSpeed {
             speed_radps: speed,
             motor,
@@ -185,7 +200,8 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
     }
 
     /// Every gear at every step of `forces` at mass `mass_kg` on wheels of
-    /// radius `r_w` (m).
+    /// radius `r_w` (m), as the step's kind asks for it: none at standstill,
+    /// without the engine when braking (regeneration uses the motor alone).
     pub(super) fn cycle_gears(
         &self,
         forces: &CycleForces,
@@ -194,9 +210,13 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
     ) -> CycleGears<'_, E, M> {
         let gear_count = self.gearbox.gear_count();
         let mut gears = Vec::with_capacity(forces.kinematics().steps().len() * gear_count);
-        for (step, _, force_n) in forces.steps_at(mass_kg) {
+        for (step, kind, force_n) in forces.steps_at(mass_kg) {
             gears.extend((0..gear_count).map(|gear| {
-                let at = self.gear_speed(gear, step.speed_mps, r_w)?;
+                if kind == StepKind::Standstill {
+                    return None;
+                }
+                let with_engine = kind == StepKind::Propulsion;
+                let at = self.gear_speed_with(gear, step.speed_mps, r_w, with_engine)?;
                 Some(GearAtStep {
                     at,
                     force_n,
@@ -423,7 +443,7 @@ mod tests {
         let n = phev.gearbox.gear_count();
         let pack = phev.battery.pack_state(0.3, phev.window, 1.0);
         let mut compared = 0;
-        for (k, (step, _, force_n)) in forces.steps_at(mass_kg).enumerate() {
+        for (k, (step, kind, force_n)) in forces.steps_at(mass_kg).enumerate() {
             // The step's own force, and another (as regeneration asks).
             for force_n in [force_n, 0.5 * force_n] {
                 let demand = WheelDemand {
@@ -435,11 +455,14 @@ mod tests {
                 let alone = StepOffer::new(&phev, None);
                 for gear in 0..n {
                     let got = shared.config(gear, &demand, &pack);
-                    assert_eq!(
-                        got,
-                        alone.config(gear, &demand, &pack),
-                        "step {k} gear {gear}"
-                    );
+                    let expected = match kind {
+                        StepKind::Standstill => None,
+                        StepKind::Braking => alone
+                            .config(gear, &demand, &pack)
+                            .map(|g| GearState { engine: None, ..g }),
+                        StepKind::Propulsion => alone.config(gear, &demand, &pack),
+                    };
+                    assert_eq!(got, expected, "step {k} gear {gear}");
                     compared += usize::from(got.is_some());
                 }
             }

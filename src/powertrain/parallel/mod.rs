@@ -19,9 +19,9 @@
 
 mod offer;
 
+use offer::CycleGears;
 pub use offer::GearState;
 pub(crate) use offer::StepOffer;
-use offer::{CycleGears, Gears};
 
 use super::control::{
     ChargeDepleting, ControlSettings, Controller, CsController, HybridStep, Minimiser, Strategy,
@@ -214,7 +214,12 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         let pack = self.battery.pack_state(soc, self.window, step.dt_s);
         let (served, full_load) = match kind {
             StepKind::Standstill => (self.standstill(), false),
-            StepKind::Braking => (self.regen(offer, demand, &pack, demand.power_w()), false),
+            StepKind::Braking => {
+                let regen = offer.shared_regen(demand.force_n, &pack);
+                let step =
+                    regen.unwrap_or_else(|| self.regen(offer, demand, &pack, demand.power_w()));
+                (step, false)
+            }
             StepKind::Propulsion => match controller.propulsion(offer, demand, &pack, soc) {
                 Some(step) => (step, false),
                 None => (self.full_assist(offer, demand, &pack), true),
@@ -306,7 +311,7 @@ struct Server<'a, 'g, E: Engine, M: Motor, B, T, C> {
     pt: &'a Parallel<E, M, B, T>,
     controller: C,
     /// The cycle's gears, when its passes share them ([`CycleGears`]).
-    gears: Option<&'g Gears<'a, E, M>>,
+    gears: Option<&'g CycleGears<'a, E, M>>,
     /// Index of the step served next.
     next_step: usize,
 }
@@ -322,11 +327,11 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
         demand: &WheelDemand,
         soc: f64,
     ) -> StepOutcome {
-        let n = self.pt.gearbox.gear_count();
-        let first = self.next_step * n;
-        let gears = self.gears.map(|all| &all[first..first + n]);
+        let offer = match self.gears {
+            Some(cycle) => StepOffer::shared(self.pt, cycle, self.next_step),
+            None => StepOffer::new(self.pt, None),
+        };
         self.next_step += 1;
-        let offer = StepOffer::new(self.pt, gears);
         self.pt
             .serve_step(kind, step, demand, soc, &mut self.controller, &offer)
     }
@@ -454,7 +459,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> PassRunner for SharedGear
         {
             self.gears = Some((key, pt.cycle_gears(self.forces, key.0, key.1)));
         }
-        let gears = self.gears.as_ref().map(|(_, gears)| gears.as_slice());
+        let gears = self.gears.as_ref().map(|(_, gears)| gears);
         pt.serve_pass(self.forces, pass, gears, observe)
     }
 }
@@ -466,7 +471,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         &'a self,
         forces: &CycleForces,
         pass: &Pass,
-        gears: Option<&Gears<'a, E, M>>,
+        gears: Option<&CycleGears<'a, E, M>>,
         observe: O,
     ) -> CycleTotals {
         match pass.control {
@@ -491,7 +496,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         controller: impl Controller,
         forces: &CycleForces,
         pass: &Pass,
-        gears: Option<&Gears<'a, E, M>>,
+        gears: Option<&CycleGears<'a, E, M>>,
         observe: O,
     ) -> CycleTotals {
         let mut server = Server {

@@ -9,7 +9,7 @@
 //! ([`GearAtStep`], in step-major order) and share them.
 
 use super::Parallel;
-use crate::components::battery::{Battery, PackState};
+use crate::components::battery::{Battery, PackElectrical, PackState};
 use crate::components::engine::{Engine, EngineAtSpeed, FuelLine};
 use crate::components::motor::{Motor, MotorAtSpeed, MotorLines};
 use crate::components::transmission::Transmission;
@@ -106,15 +106,52 @@ pub(crate) struct GearAtStep<EA, MA> {
 pub(crate) type Gears<'a, E, M> =
     [Option<GearAtStep<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>];
 
-/// [`Gears`] of every step of a cycle, owned.
-pub(super) type CycleGears<'a, E, M> =
-    Vec<Option<GearAtStep<<E as Engine>::AtSpeed<'a>, <M as Motor>::AtSpeed<'a>>>>;
+/// A braking step's regeneration as a pass at one mass and wheel radius
+/// serves it wherever the battery's charge limit leaves every gear its
+/// motor envelope ([`GearAtStep::envelope_terminal_w`]): regeneration asks
+/// nothing else of the battery.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SharedRegen {
+    /// The step served.
+    pub step: HybridStep,
+    /// The wheel force it serves, N.
+    pub force_n: f64,
+    /// The charge terminal power (accessories included, W) at or below
+    /// which the battery limits no gear's regeneration.
+    pub charge_bound_w: f64,
+}
+
+/// What passes over one cycle at one mass and wheel radius share: every
+/// gear at every step ([`Gears`], step-major) and each braking step's
+/// regeneration.
+pub(crate) struct CycleGears<'a, E: Engine + 'a, M: Motor + 'a> {
+    /// Gears per step.
+    gear_count: usize,
+    /// Every gear at every step.
+    gears: Vec<Option<GearAtStep<E::AtSpeed<'a>, M::AtSpeed<'a>>>>,
+    /// Each step's regeneration (`None`: no braking step, or no gear).
+    regen: Vec<Option<SharedRegen>>,
+}
+
+impl<'a, E: Engine, M: Motor> CycleGears<'a, E, M> {
+    /// The gears and the regeneration of step `index`.
+    #[inline(always)]
+    pub(super) fn step(&self, index: usize) -> (&Gears<'a, E, M>, Option<&SharedRegen>) {
+        let first = index * self.gear_count;
+        (
+            &self.gears[first..first + self.gear_count],
+            self.regen[index].as_ref(),
+        )
+    }
+}
 
 /// The parallel hybrid at one step, as its energy management sees it: the
-/// powertrain and, when a pass shares them, the step's [`GearSpeed`]s.
+/// powertrain and, when a pass shares them, the step's [`GearAtStep`]s and
+/// regeneration.
 pub(crate) struct StepOffer<'a, 'g, E: Engine, M: Motor, B, T> {
     pt: &'a Parallel<E, M, B, T>,
     gears: Option<&'g Gears<'a, E, M>>,
+    regen: Option<&'g SharedRegen>,
 }
 
 impl<'a, 'g, E: Engine, M: Motor, B: Battery, T: Transmission> StepOffer<'a, 'g, E, M, B, T> {
@@ -122,7 +159,35 @@ impl<'a, 'g, E: Engine, M: Motor, B: Battery, T: Transmission> StepOffer<'a, 'g,
     /// computing them when `None`.
     #[inline(always)]
     pub(crate) fn new(pt: &'a Parallel<E, M, B, T>, gears: Option<&'g Gears<'a, E, M>>) -> Self {
-        StepOffer { pt, gears }
+        StepOffer {
+            pt,
+            gears,
+            regen: None,
+        }
+    }
+
+    /// The step offer of `pt` at step `index` of the shared `cycle`.
+    #[inline(always)]
+    pub(super) fn shared(
+        pt: &'a Parallel<E, M, B, T>,
+        cycle: &'g CycleGears<'a, E, M>,
+        index: usize,
+    ) -> Self {
+        let (gears, regen) = cycle.step(index);
+        StepOffer {
+            pt,
+            gears: Some(gears),
+            regen,
+        }
+    }
+
+    /// The step's shared regeneration for wheel force `force_n` (N) with
+    /// the pack in state `pack`, when the battery cannot change it.
+    #[inline(always)]
+    pub(super) fn shared_regen(&self, force_n: f64, pack: &PackState) -> Option<HybridStep> {
+        let regen = self.regen?;
+        let charge_w = -pack.max_charge_w - self.pt.electrical.accessory_w;
+        (regen.force_n == force_n && charge_w <= regen.charge_bound_w).then_some(regen.step)
     }
 
     /// Gear `gear` for `demand` with the pack in state `pack` (`None` when
@@ -209,8 +274,11 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         r_w: f64,
     ) -> CycleGears<'_, E, M> {
         let gear_count = self.gearbox.gear_count();
-        let mut gears = Vec::with_capacity(forces.kinematics().steps().len() * gear_count);
+        let steps = forces.kinematics().steps().len();
+        let mut gears = Vec::with_capacity(steps * gear_count);
+        let mut regen = Vec::with_capacity(steps);
         for (step, kind, force_n) in forces.steps_at(mass_kg) {
+            let first = gears.len();
             gears.extend((0..gear_count).map(|gear| {
                 if kind == StepKind::Standstill {
                     return None;
@@ -224,8 +292,30 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
                     envelope_terminal_w: envelope_terminal_w(&at.motor),
                 })
             }));
+            let row = &gears[first..];
+            regen.push((kind == StepKind::Braking).then(|| {
+                let demand = WheelDemand {
+                    force_n,
+                    speed_mps: step.speed_mps,
+                    wheel_radius_m: r_w,
+                };
+                let offer = StepOffer::new(self, Some(row));
+                SharedRegen {
+                    step: self.regen(&offer, &demand, &UNLIMITED, demand.power_w()),
+                    force_n,
+                    charge_bound_w: row
+                        .iter()
+                        .flatten()
+                        .map(|g| g.envelope_terminal_w.1)
+                        .fold(f64::INFINITY, f64::min),
+                }
+            }));
         }
-        gears
+        CycleGears {
+            gear_count,
+            gears,
+            regen,
+        }
     }
 
     /// The range of motor torque the motor envelope and the battery allow
@@ -277,6 +367,17 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         }
     }
 }
+
+/// A battery without power limits: what [`SharedRegen`] is computed with.
+const UNLIMITED: PackState = PackState {
+    electrical: PackElectrical {
+        v_oc: f64::NAN,
+        r_charge_ohm: f64::NAN,
+        r_discharge_ohm: f64::NAN,
+    },
+    max_discharge_w: f64::INFINITY,
+    max_charge_w: f64::INFINITY,
+};
 
 /// No envelope: every battery limit is converted.
 const NO_ENVELOPE: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -451,7 +552,7 @@ mod tests {
                     speed_mps: step.speed_mps,
                     wheel_radius_m: r_w,
                 };
-                let shared = StepOffer::new(&phev, Some(&gears[k * n..(k + 1) * n]));
+                let shared = StepOffer::shared(&phev, &gears, k);
                 let alone = StepOffer::new(&phev, None);
                 for gear in 0..n {
                     let got = shared.config(gear, &demand, &pack);
@@ -468,5 +569,48 @@ mod tests {
             }
         }
         assert!(compared > 2000, "{compared}");
+    }
+
+    #[test]
+    fn a_shared_regeneration_is_the_one_computed_unless_the_battery_limits_it() {
+        let (car, phev) = shipped_phev();
+        let r_w = car.glider.wheel_radius_m;
+        let mass_kg = car.test_mass_kg();
+        let cycle = Procedure::preset("ecocar")
+            .unwrap()
+            .prepare(car.simulation.scheme, None)
+            .unwrap();
+        let forces = crate::components::CycleForces::new(cycle[0].kinematics.clone(), &car.glider);
+        let gears = phev.cycle_gears(&forces, mass_kg, r_w);
+        let (mut shared_steps, mut limited_steps) = (0, 0);
+        for (k, (step, kind, force_n)) in forces.steps_at(mass_kg).enumerate() {
+            let demand = WheelDemand {
+                force_n,
+                speed_mps: step.speed_mps,
+                wheel_radius_m: r_w,
+            };
+            let offer = StepOffer::shared(&phev, &gears, k);
+            assert_eq!(offer.shared_regen(0.5 * force_n, &limits(1e5, 1e5)), None);
+            for charge_w in [1e3, 2e4, 1e5, f64::INFINITY] {
+                let pack = limits(1e5, charge_w);
+                let expected = phev.regen(
+                    &StepOffer::new(&phev, None),
+                    &demand,
+                    &pack,
+                    demand.power_w(),
+                );
+                match offer.shared_regen(force_n, &pack) {
+                    Some(step) => {
+                        assert_eq!(step, expected, "step {k}, charge limit {charge_w} W");
+                        shared_steps += 1;
+                    }
+                    None => limited_steps += usize::from(kind == StepKind::Braking),
+                }
+            }
+        }
+        assert!(
+            shared_steps > 200 && limited_steps > 100,
+            "{shared_steps} shared, {limited_steps} limited"
+        );
     }
 }

@@ -15,7 +15,10 @@
 //! once; an option is priced only when the lower bound P_f + s·P_term (the
 //! chemical power is at least the terminal power) can undercut the best so
 //! far, and a gear with lines is passed over when that bound over its whole
-//! torque range cannot; the chosen step is built once, at the end.
+//! torque range cannot; the chosen step is built once, at the end. Gears are
+//! priced from the top one down — the slowest engine usually burns least,
+//! so its price bounds the others early — and ties go to the lowest gear,
+//! then to the option found first in it: the choice of an upward search.
 
 use super::{Controller, HybridStep, SplitConfig, SplitOffer};
 use crate::components::battery::PackState;
@@ -220,7 +223,8 @@ struct Best<C> {
     engine_nm: Option<f64>,
 }
 
-/// The options of one step, the cheapest kept (ties: the first). An option
+/// The options of one step, the cheapest kept (ties: the lowest gear, then
+/// the first found in it, whatever order the gears come in). An option
 /// whose lower bound on H is above the best's H cannot be kept and is not
 /// priced (which changes nothing but the work).
 #[derive(Debug, Clone, Copy)]
@@ -238,7 +242,9 @@ impl<C: SplitConfig> Choice<C> {
 
     #[inline]
     fn keep(&mut self, cost: f64, config: &C, engine_nm: Option<f64>) {
-        if self.best.is_none_or(|b| cost < b.cost) {
+        let wins =
+            |b: &Best<C>| cost < b.cost || (cost == b.cost && config.index() < b.config.index());
+        if self.best.as_ref().is_none_or(wins) {
             self.best = Some(Best {
                 cost,
                 config: *config,
@@ -300,7 +306,7 @@ impl Controller for Ecms {
         let s = self.factor(soc);
         let accessory_w = offer.accessory_w();
         let mut choice = Choice { best: None };
-        for index in 0..offer.config_count() {
+        for index in (0..offer.config_count()).rev() {
             let Some(config) = offer.config(index, demand, pack) else {
                 continue;
             };

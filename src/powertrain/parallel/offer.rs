@@ -92,10 +92,9 @@ pub(crate) struct GearAtStep<EA, MA> {
     /// Torque that force asks at the gearbox input, N·m.
     pub input_torque_nm: f64,
     /// Terminal power (motoring, generating) at the motor's full torque,
-    /// widened by [`ENVELOPE_MARGIN`] and checked against the motor's own
-    /// inverse ((+∞, −∞) for a motor without affine lines or at
-    /// standstill), W: a discharge limit above the first (a charge limit
-    /// below the second) leaves the motor its full torque.
+    /// widened by [`ENVELOPE_MARGIN`] ((+∞, −∞) for a motor without affine
+    /// lines or at standstill), W: a discharge limit above the first (a
+    /// charge limit below the second) leaves the motor its full torque.
     pub envelope_terminal_w: (f64, f64),
 }
 
@@ -383,24 +382,21 @@ const UNLIMITED: PackState = PackState {
 const NO_ENVELOPE: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
 
 /// [`GearAtStep::envelope_terminal_w`] of the motor at one speed: the
-/// electrical power at ± its full torque, widened, where the motor's inverse
-/// confirms that any power beyond maps to a torque beyond ([`NO_ENVELOPE`]
-/// without affine lines, whose conversions are monotone, or at standstill).
+/// electrical power at ± its full torque, widened ([`NO_ENVELOPE`] without
+/// affine lines or at standstill). A motor with lines converts power to
+/// torque by inverting its affine branches, monotone in power, so a power
+/// beyond either end — by far more than the conversions' rounding — maps to
+/// a torque beyond the envelope.
 fn envelope_terminal_w(motor: &impl MotorAtSpeed) -> (f64, f64) {
     if motor.lines().is_none() || motor.speed_radps() <= 0.0 {
         return NO_ENVELOPE;
     }
     let max_nm = motor.max_torque_nm();
     let widen = |w: f64| w + ENVELOPE_MARGIN * (w.abs() + 1.0);
-    let motoring_w = widen(motor.electrical_power_w(max_nm));
-    let generating_w = -widen(-motor.electrical_power_w(-max_nm));
-    let confirmed = motor.torque_for_power_nm(motoring_w) >= max_nm
-        && motor.torque_for_power_nm(generating_w) <= -max_nm;
-    if confirmed {
-        (motoring_w, generating_w)
-    } else {
-        NO_ENVELOPE
-    }
+    (
+        widen(motor.electrical_power_w(max_nm)),
+        -widen(-motor.electrical_power_w(-max_nm)),
+    )
 }
 
 impl<'p, E: Engine, M: Motor, B: Battery, T: Transmission> SplitOffer
@@ -493,17 +489,20 @@ mod tests {
         let (car, phev) = shipped_phev();
         let acc = phev.electrical.accessory_w;
         let (mut spared, mut converted) = (0, 0);
-        for i in 1..400 {
+        for (i, gear) in (1..400).flat_map(|i| (0..phev.gearbox.gear_count()).map(move |g| (i, g)))
+        {
             let speed = 0.1 * f64::from(i);
-            let Some(at) = phev.gear_speed(0, speed, car.glider.wheel_radius_m) else {
+            let Some(at) = phev.gear_speed(gear, speed, car.glider.wheel_radius_m) else {
                 continue;
             };
             let envelope = envelope_terminal_w(&at.motor);
-            assert!(
-                envelope.0.is_finite() && envelope.1.is_finite(),
-                "{speed} m/s"
-            );
             let (motoring_w, generating_w) = envelope;
+            let max_nm = at.motor.max_torque_nm();
+            assert!(
+                at.motor.torque_for_power_nm(motoring_w) >= max_nm
+                    && at.motor.torque_for_power_nm(generating_w) <= -max_nm,
+                "{speed} m/s in gear {gear}: {envelope:?} does not reach ±{max_nm} N·m"
+            );
             for scale in [
                 0.2,
                 0.999_999,
@@ -516,7 +515,10 @@ mod tests {
                 let pack = limits(acc + motoring_w * scale, -(generating_w * scale) - acc);
                 let with = phev.motor_torque_range(&at.motor, &pack, envelope);
                 let without = phev.motor_torque_range(&at.motor, &pack, NO_ENVELOPE);
-                assert_eq!(with, without, "{speed} m/s, limits × {scale}");
+                assert_eq!(
+                    with, without,
+                    "{speed} m/s in gear {gear}, limits × {scale}"
+                );
                 if pack.max_discharge_w - acc >= motoring_w {
                     spared += 1;
                 } else {

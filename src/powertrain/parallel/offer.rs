@@ -471,6 +471,21 @@ mod tests {
         (car, phev)
     }
 
+    /// The shipped PHEV and the forces of the first EcoCAR cycle on it.
+    fn udds505() -> (
+        crate::Vehicle,
+        Box<Parallel>,
+        crate::components::CycleForces,
+    ) {
+        let (car, phev) = shipped_phev();
+        let cycles = Procedure::preset("ecocar")
+            .unwrap()
+            .prepare(car.simulation.scheme, None)
+            .unwrap();
+        let forces = crate::components::CycleForces::new(cycles[0].kinematics.clone(), &car.glider);
+        (car, phev, forces)
+    }
+
     /// A pack state with these terminal-power limits.
     fn limits(max_discharge_w: f64, max_charge_w: f64) -> PackState {
         PackState {
@@ -534,14 +549,8 @@ mod tests {
 
     #[test]
     fn a_shared_gear_is_the_gear_computed_for_its_step() {
-        let (car, phev) = shipped_phev();
-        let r_w = car.glider.wheel_radius_m;
-        let mass_kg = car.test_mass_kg();
-        let cycle = Procedure::preset("ecocar")
-            .unwrap()
-            .prepare(car.simulation.scheme, None)
-            .unwrap();
-        let forces = crate::components::CycleForces::new(cycle[0].kinematics.clone(), &car.glider);
+        let (car, phev, forces) = udds505();
+        let (r_w, mass_kg) = (car.glider.wheel_radius_m, car.test_mass_kg());
         let gears = phev.cycle_gears(&forces, mass_kg, r_w);
         let n = phev.gearbox.gear_count();
         let pack = phev.battery.pack_state(0.3, phev.window, 1.0);
@@ -575,14 +584,8 @@ mod tests {
 
     #[test]
     fn a_shared_regeneration_is_the_one_computed_unless_the_battery_limits_it() {
-        let (car, phev) = shipped_phev();
-        let r_w = car.glider.wheel_radius_m;
-        let mass_kg = car.test_mass_kg();
-        let cycle = Procedure::preset("ecocar")
-            .unwrap()
-            .prepare(car.simulation.scheme, None)
-            .unwrap();
-        let forces = crate::components::CycleForces::new(cycle[0].kinematics.clone(), &car.glider);
+        let (car, phev, forces) = udds505();
+        let (r_w, mass_kg) = (car.glider.wheel_radius_m, car.test_mass_kg());
         let gears = phev.cycle_gears(&forces, mass_kg, r_w);
         let (mut shared_steps, mut limited_steps) = (0, 0);
         for (k, (step, kind, force_n)) in forces.steps_at(mass_kg).enumerate() {

@@ -2,7 +2,8 @@
 //! kind as a ratio to the glider's 4-cycle wheel analysis measured in the
 //! same run (the machine's speed drifts; ratios do not), beside its goal,
 //! and the cost per cycle step of the conventional (Willans and map
-//! engine), BEV and ECMS passes.
+//! engine), BEV and ECMS passes (an ECMS pass on its own, and the runs of a
+//! SOC balancing, which share what a cycle's passes compute once).
 //!
 //! `cargo bench --bench design_table` prints the table. Each time is the
 //! best of several rounds on one thread (the least disturbed by other load).
@@ -12,6 +13,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use pevsize::components::CycleForces;
+use pevsize::powertrain::control::Minimiser;
 use pevsize::powertrain::{Control, Powertrain};
 use pevsize::procedure::PreparedCycle;
 use pevsize::sim::wheels::WheelSums;
@@ -82,6 +84,24 @@ fn per_step_ns(vehicle: &Vehicle, soc_start: f64, control: Control) -> f64 {
             .map(|f| powertrain.run_pass(f, black_box(&pass), |_| {}).fuel_j)
             .sum()
     });
+    t * 1e9 / steps as f64
+}
+
+/// Time of the SOC-balanced CS runs of every cycle of the hybrid
+/// `vehicle` (its gears computed once per cycle and shared by the runs),
+/// per step run, ns.
+fn balanced_cs_step_ns(vehicle: &Vehicle) -> f64 {
+    let powertrain = vehicle.powertrain.as_ref().unwrap();
+    let forces = forces(vehicle);
+    let (mass_kg, r_w) = (vehicle.test_mass_kg(), vehicle.glider.wheel_radius_m);
+    let cs_run = |f: &CycleForces| {
+        pevsize::sim::hybrid::cs_run(powertrain, f, mass_kg, r_w, Minimiser::FewCandidates).unwrap()
+    };
+    let steps: usize = forces
+        .iter()
+        .map(|f| cs_run(f).runs * f.terms().len())
+        .sum();
+    let t = best_time_s(|| forces.iter().map(|f| cs_run(black_box(f)).fuel_j).sum());
     t * 1e9 / steps as f64
 }
 
@@ -182,6 +202,11 @@ fn main() {
         "{:<28} {:>12.1}",
         "PHEV ECMS charge-sustaining",
         per_step_ns(&phev, hybrid.cs_soc_target, Control::Default)
+    );
+    println!(
+        "{:<28} {:>12.1}",
+        "  balanced CS runs",
+        balanced_cs_step_ns(&phev)
     );
     println!(
         "{:<28} {:>12.1}",

@@ -115,15 +115,18 @@ impl<E: Engine, M, B, T> Parallel<E, M, B, T> {
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
     /// Regenerative braking: the gear of `offer` that returns the most
-    /// charge, the rest to the friction brakes. `wheel_w` is the (negative)
-    /// braking power.
+    /// charge, the rest to the friction brakes — the step's shared
+    /// regeneration where the battery cannot change it.
     fn regen(
         &self,
         offer: &StepOffer<'_, '_, E, M, B, T>,
         demand: &WheelDemand,
         pack: &PackState,
-        wheel_w: f64,
     ) -> HybridStep {
+        if let Some(shared) = offer.shared_regen(demand.force_n, pack) {
+            return shared;
+        }
+        let wheel_w = demand.power_w();
         let regen = WheelDemand {
             force_n: if wheel_w < 0.0 {
                 demand.force_n * self.electrical.regen_share
@@ -214,12 +217,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         let pack = self.battery.pack_state(soc, self.window, step.dt_s);
         let (served, full_load) = match kind {
             StepKind::Standstill => (self.standstill(), false),
-            StepKind::Braking => {
-                let regen = offer.shared_regen(demand.force_n, &pack);
-                let step =
-                    regen.unwrap_or_else(|| self.regen(offer, demand, &pack, demand.power_w()));
-                (step, false)
-            }
+            StepKind::Braking => (self.regen(offer, demand, &pack), false),
             StepKind::Propulsion => match controller.propulsion(offer, demand, &pack, soc) {
                 Some(step) => (step, false),
                 None => (self.full_assist(offer, demand, &pack), true),

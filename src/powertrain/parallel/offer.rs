@@ -300,7 +300,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
                 };
                 let offer = StepOffer::new(self, Some(row));
                 SharedRegen {
-                    step: self.regen(&offer, &demand, &UNLIMITED, demand.power_w()),
+                    step: self.regen(&offer, &demand, &UNLIMITED),
                     force_n,
                     charge_bound_w: row
                         .iter()
@@ -598,12 +598,7 @@ mod tests {
             assert_eq!(offer.shared_regen(0.5 * force_n, &limits(1e5, 1e5)), None);
             for charge_w in [1e3, 2e4, 1e5, f64::INFINITY] {
                 let pack = limits(1e5, charge_w);
-                let expected = phev.regen(
-                    &StepOffer::new(&phev, None),
-                    &demand,
-                    &pack,
-                    demand.power_w(),
-                );
+                let expected = phev.regen(&StepOffer::new(&phev, None), &demand, &pack);
                 match offer.shared_regen(force_n, &pack) {
                     Some(step) => {
                         assert_eq!(step, expected, "step {k}, charge limit {charge_w} W");

@@ -481,6 +481,11 @@ pub struct CycleTotals {
     pub battery_limited_steps: usize,
     /// Time in each gear over propulsion steps, s.
     pub gear_time_s: [f64; MAX_GEARS],
+    /// The energy management's equivalence factor integrated over the
+    /// propulsion steps that have one (> 0), s.
+    pub equivalence_factor_s: f64,
+    /// Time of those steps, s.
+    pub equivalence_time_s: f64,
     /// Whether a [`Stop`] ended the pass early.
     pub stopped: bool,
     /// Whether the engine was on after the last step.
@@ -491,6 +496,12 @@ impl CycleTotals {
     /// Fuel energy in the engine's losses: fuel − shaft work, J.
     pub fn engine_loss_j(&self) -> f64 {
         self.fuel_j - self.shaft_j
+    }
+
+    /// The energy management's mean equivalence factor over the propulsion
+    /// steps that have one (`None`: no such step).
+    pub fn mean_equivalence_factor(&self) -> Option<f64> {
+        (self.equivalence_time_s > 0.0).then(|| self.equivalence_factor_s / self.equivalence_time_s)
     }
 
     /// The sums of this part of a pass followed by `later`, the rest of it:
@@ -518,6 +529,8 @@ impl CycleTotals {
             over_speed_steps,
             battery_limited_steps,
             gear_time_s,
+            equivalence_factor_s,
+            equivalence_time_s,
             stopped,
             engine_on_at_end,
         } = *later;
@@ -546,6 +559,8 @@ impl CycleTotals {
         for (time, later) in sum.gear_time_s.iter_mut().zip(gear_time_s) {
             *time += later;
         }
+        sum.equivalence_factor_s += equivalence_factor_s;
+        sum.equivalence_time_s += equivalence_time_s;
         sum.soc_end = soc_end;
         sum.stopped = stopped;
         sum.engine_on_at_end = engine_on_at_end;

@@ -185,6 +185,10 @@ impl CycleTotals {
             if let Some(gear) = s.gear {
                 self.gear_time_s[gear] += dt;
             }
+            if s.equivalence_factor > 0.0 {
+                self.equivalence_factor_s += s.equivalence_factor * dt;
+                self.equivalence_time_s += dt;
+            }
         }
     }
 }

@@ -6,8 +6,8 @@
 //! step-wise at fine scale (each engine start or gear choice that flips
 //! moves it). The fuel energy against c is smooth — each run lies on the
 //! strategy's fuel–charge curve, whose slope is −s for ECMS — so the
-//! balanced fuel is interpolated linearly in c between runs near c = 0, and
-//! the runs only need to come near:
+//! balanced fuel is interpolated in c between runs near c = 0, and the runs
+//! only need to come near:
 //!
 //! 1. a run at the knob's start value, taken as it is when its net chemical
 //!    energy is within [`EXACT_BALANCE`] of its fuel energy;
@@ -23,12 +23,18 @@
 //! It stops when the fuel interpolated between the nearest runs on either
 //! side of c = 0 — or extrapolated from the two nearest by at most
 //! [`MAX_EXTRAPOLATION`] of their spacing — has an estimated error within
-//! [`FUEL_TOLERANCE`] of the fuel: ½·κ·|ρ₁·ρ₂|, ρ = c/fuel of the two runs
-//! and κ the curvature of fuel over c in units of fuel (ECMS: |Δx/Δρ|
-//! between the two, the fuel's slope over c being −s; 1 for other knobs).
-//! After [`MAX_CS_RUNS`] runs the bracket is interpolated, or without one
-//! the closest run's leftover chemical energy is charged to fuel at the
-//! base factor (flagged [`Balance::Unbalanced`]).
+//! [`FUEL_TOLERANCE`] of the fuel. A straight line through two runs misses
+//! the curve at c = 0 by ½·κ·ρ₁·ρ₂ of the fuel, ρ = c/fuel of the two runs
+//! and κ the curvature of fuel over c in units of fuel. For ECMS, whose
+//! fuel slope over c is −s̄ (s̄ a run's mean equivalence factor), the line
+//! is corrected by that term with κ = |Δs̄/Δρ| between the two, and its
+//! error is estimated as [`CURVATURE_UNCERTAINTY`] of the term with
+//! κ = |Δx/Δρ| (s̄ moves less than s₀: that κ is the larger). For other
+//! knobs κ is taken as 1, not corrected for, and the whole term is the
+//! error. After [`MAX_CS_RUNS`]
+//! runs the bracket is interpolated, or without one the closest run's
+//! leftover chemical energy is charged to fuel at the base factor (flagged
+//! [`Balance::Unbalanced`]).
 
 use super::hybrid::{Balance, CsRun};
 use crate::powertrain::{CsKnob, CycleTotals, HybridSetup};
@@ -43,6 +49,11 @@ pub const EXACT_BALANCE: f64 = 1e-4;
 /// about ½·κ·10⁻⁴; at 10⁻⁴ the two agree within 0.035 % on random designs,
 /// at 3·10⁻⁴ within 0.045 %, for a tenth fewer runs).
 pub const FUEL_TOLERANCE: f64 = 1e-4;
+/// Share of the ECMS curvature term (κ from the knob) taken as the error
+/// of the corrected fuel: on random designs the correction then leaves
+/// the balanced fuel a third closer to a dense scan's than the line did,
+/// in a twentieth fewer runs.
+pub const CURVATURE_UNCERTAINTY: f64 = 0.5;
 /// Most the balanced fuel is extrapolated beyond the nearer of two runs on
 /// the same side, as a share of their spacing in net chemical energy.
 pub const MAX_EXTRAPOLATION: f64 = 0.25;
@@ -156,22 +167,37 @@ impl Balancing<'_> {
         (a, b)
     }
 
+    /// The fuel at c = 0 from `u` and `v`, as a share of the line through
+    /// them, and the estimated error of that fuel, share of the fuel.
+    fn curvature(&self, u: &Run, v: &Run) -> (f64, f64) {
+        let (su, sv) = (u.share(), v.share());
+        let term = |factor_change: f64| 0.5 * (factor_change / (su - sv)).abs() * su * sv;
+        match self.setup.knob {
+            CsKnob::EquivalenceFactor => {
+                let knob_term = term(u.knob - v.knob);
+                let mean_factors = u
+                    .totals
+                    .mean_equivalence_factor()
+                    .zip(v.totals.mean_equivalence_factor());
+                let correction = mean_factors.map_or(knob_term, |(a, b)| term(a - b));
+                (1.0 + correction, CURVATURE_UNCERTAINTY * knob_term.abs())
+            }
+            CsKnob::StartBelowTarget => (1.0, 0.5 * (su * sv).abs()),
+        }
+    }
+
     /// Estimated error of the fuel interpolated between `u` and `v`,
     /// share of the fuel.
     fn error(&self, u: &Run, v: &Run) -> f64 {
-        let (su, sv) = (u.share(), v.share());
-        let curvature = match self.setup.knob {
-            CsKnob::EquivalenceFactor => ((u.knob - v.knob) / (su - sv)).abs(),
-            CsKnob::StartBelowTarget => 1.0,
-        };
-        0.5 * curvature * (su * sv).abs()
+        self.curvature(u, v).1
     }
 
-    /// The fuel interpolated linearly to c = 0 between `u` and `v`.
+    /// The fuel interpolated to c = 0 between `u` and `v`.
     fn interpolated(&self, u: &Run, v: &Run) -> CsRun {
         let w = u.chemical_j() / (u.chemical_j() - v.chemical_j());
+        let line_j = u.totals.fuel_j + w * (v.totals.fuel_j - u.totals.fuel_j);
         CsRun {
-            fuel_j: u.totals.fuel_j + w * (v.totals.fuel_j - u.totals.fuel_j),
+            fuel_j: line_j * self.curvature(u, v).0,
             distance_m: u.totals.distance_m,
             balance: Balance::Interpolated,
             residual_chemical_j: 0.0,
@@ -347,10 +373,12 @@ mod tests {
         }
     }
 
+    /// F₀ of [`on_curve`], J.
+    const F0_J: f64 = 1e7;
+
     /// A run on the smooth fuel–charge curve F(c) = F₀ − s*·c + q·c²/F₀
     /// at net chemical energy `chemical_j`.
     fn on_curve(chemical_j: f64) -> CycleTotals {
-        const F0_J: f64 = 1e7;
         CycleTotals {
             chemical_j,
             fuel_j: F0_J - 2.8 * chemical_j + 1.5 * chemical_j * chemical_j / F0_J,
@@ -365,6 +393,36 @@ mod tests {
         let cs = balance(run_at, &setup(4e6), 2.5);
         assert_eq!((cs.balance, cs.runs), (Balance::Interpolated, 2));
         assert!((cs.fuel_j / 1e7 - 1.0).abs() < 1e-12, "{cs:?}");
+    }
+
+    #[test]
+    fn the_line_between_two_runs_is_corrected_by_their_mean_factors() {
+        // On the curve, −dF/dc = 2.8 − 3·c/F₀: a run's mean factor there.
+        let run = |knob: f64, chemical_j: f64| Run {
+            knob,
+            totals: CycleTotals {
+                equivalence_factor_s: 600.0 * (2.8 - 3.0 * chemical_j / F0_J),
+                equivalence_time_s: 600.0,
+                ..on_curve(chemical_j)
+            },
+        };
+        let setup = setup(4e6);
+        let balancing = Balancing {
+            setup: &setup,
+            runs: vec![run(2.7, 2e5), run(2.9, -1e5)],
+            bracket: None,
+        };
+        let (u, v) = (&balancing.runs[0], &balancing.runs[1]);
+        let w = u.chemical_j() / (u.chemical_j() - v.chemical_j());
+        let line_j = u.totals.fuel_j + w * (v.totals.fuel_j - u.totals.fuel_j);
+        let corrected_j = balancing.interpolated(u, v).fuel_j;
+        // The line misses by ½·3·0.02·0.01 of F₀; the correction by far less.
+        assert!((line_j / F0_J - 1.0 - 3e-4).abs() < 2e-5, "{line_j}");
+        assert!((corrected_j / F0_J - 1.0).abs() < 2e-5, "{corrected_j}");
+        // The error estimate: half the term with κ from the knob (0.2/0.03).
+        let knob_term = 0.5 * (0.2 / (u.share() - v.share())).abs() * (u.share() * v.share()).abs();
+        let error = balancing.error(u, v);
+        assert!((error / (CURVATURE_UNCERTAINTY * knob_term) - 1.0).abs() < 1e-12);
     }
 
     #[test]

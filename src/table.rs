@@ -110,6 +110,9 @@ fn check_axis(field: &str, axis: &[f64]) -> Result<()> {
 struct Axis {
     values: Vec<f64>,
     index: Option<BucketIndex>,
+    /// 1/(x₁ − x₀) per cell: a position's weight in its cell is a
+    /// product, off the division's latency (within two ulps of the quotient).
+    inverse_widths: Vec<f64>,
 }
 
 /// Equal buckets over an axis, each knowing the first point above its
@@ -164,7 +167,12 @@ impl Axis {
     fn new(field: &str, values: Vec<f64>) -> Result<Self> {
         check_axis(field, &values)?;
         let index = BucketIndex::of(&values);
-        Ok(Axis { values, index })
+        let inverse_widths = values.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        Ok(Axis {
+            values,
+            index,
+            inverse_widths,
+        })
     }
 
     /// Where `x` falls on the axis.
@@ -185,10 +193,11 @@ impl Axis {
             };
         }
         let i = self.upper(x);
-        let (x0, x1) = (axis[i - 1], axis[i]);
+        // At most 1: x − x₀ rounds to at most w = x₁ − x₀, and w·fl(1/w)
+        // is within 2⁻⁵³ of 1, which rounds to at most 1.
         Segment {
             lower: i - 1,
-            weight: (x - x0) / (x1 - x0),
+            weight: (x - axis[i - 1]) * self.inverse_widths[i - 1],
         }
     }
 
@@ -439,6 +448,36 @@ mod tests {
             positions.extend(values[1..values.len() - 1].iter().copied());
             for x in positions.into_iter().filter(|x| *x > low && *x < high) {
                 proptest::prop_assert_eq!(axis.upper(x), bisected(&values, x), "x = {}", x);
+            }
+        }
+
+        /// A position's weight in its cell is the quotient
+        /// (x − x₀)/(x₁ − x₀) within two ulps, and at most 1 just below
+        /// the cell's upper point.
+        #[test]
+        fn the_weight_is_the_quotient_within_two_ulps_and_at_most_one(
+            start in -1e3_f64..1e3,
+            steps in proptest::collection::vec(1e-3_f64..1e2, 1..40),
+            at in proptest::collection::vec(0.0_f64..1.0, 1..40),
+        ) {
+            let mut values = vec![start];
+            for step in &steps {
+                values.push(values[values.len() - 1] + step);
+            }
+            let axis = Axis::new("a", values.clone()).unwrap();
+            for (cell, pair) in values.windows(2).enumerate() {
+                let (x0, x1) = (pair[0], pair[1]);
+                let inside = at.iter().map(|a| x0 + a * (x1 - x0));
+                for x in inside.chain([x1.next_down()]).filter(|x| *x >= x0 && *x < x1) {
+                    let segment = axis.segment(x);
+                    let quotient = (x - x0) / (x1 - x0);
+                    proptest::prop_assert!(segment.lower == cell || x <= x0);
+                    proptest::prop_assert!(segment.weight <= 1.0, "x = {}", x);
+                    proptest::prop_assert!(
+                        (segment.weight - quotient).abs() <= 2.0 * f64::EPSILON * quotient,
+                        "x = {}: {} against {}", x, segment.weight, quotient
+                    );
+                }
             }
         }
     }

@@ -347,6 +347,9 @@ pub struct CellPack {
     resistance_factor: f64,
     capacity_ah: f64,
     capacity_c: f64,
+    /// 1/capacity, 1/C: a step's SOC change is a product, off the
+    /// division's latency on the SOC's step-to-step chain.
+    inverse_capacity_c: f64,
     max_current_a: f64,
     min_voltage_v: f64,
     max_voltage_v: f64,
@@ -379,6 +382,7 @@ impl CellPack {
             resistance_factor: n_s / n_p,
             capacity_ah,
             capacity_c: capacity_ah * C_PER_AH,
+            inverse_capacity_c: 1.0 / (capacity_ah * C_PER_AH),
             max_current_a: n_p * cell.max_current_a(),
             min_voltage_v: n_s * cell_min_v,
             max_voltage_v: n_s * cell_max_v,
@@ -434,12 +438,14 @@ impl CellPack {
     }
 
     /// Largest discharge current at open-circuit voltage `v_oc` and
-    /// resistance `r_ohm`: current, voltage and vertex limits, A (≥ 0).
+    /// resistance `r_ohm` (> 0): current, voltage and vertex limits, A (≥ 0).
+    /// A division by R > 0 keeps the order of what it divides, so the
+    /// smaller of the voltage and vertex currents, (V_oc − V_min)/R and
+    /// ½·V_oc/R, is the smaller numerator divided once, to the bit.
     #[inline]
     fn discharge_limit_a(&self, v_oc: f64, r_ohm: f64) -> f64 {
-        let voltage_a = (v_oc - self.min_voltage_v) / r_ohm;
-        let vertex_a = 0.5 * v_oc / r_ohm;
-        self.max_current_a.min(voltage_a).min(vertex_a).max(0.0)
+        let voltage_or_vertex_a = (v_oc - self.min_voltage_v).min(0.5 * v_oc) / r_ohm;
+        self.max_current_a.min(voltage_or_vertex_a).max(0.0)
     }
 
     /// Largest charge current magnitude: current and voltage limits, A (≥ 0).
@@ -460,7 +466,7 @@ impl CellPack {
             terminal_power_w: chemical_power_w - loss_w,
             chemical_power_w,
             loss_w,
-            soc_after: soc - current_a * dt_s / self.capacity_c,
+            soc_after: soc - current_a * dt_s * self.inverse_capacity_c,
             limited: false,
         }
     }

@@ -118,6 +118,7 @@ pub struct Kinematics {
     name: String,
     scheme: Scheme,
     steps: Vec<Step>,
+    first_at_speed: Vec<u32>,
     samples: usize,
     idle_samples: usize,
     duration_s: f64,
@@ -147,10 +148,16 @@ impl Kinematics {
             })
             .collect();
         let distance_m = steps.iter().map(|s| s.speed_mps * s.dt_s).sum();
+        let mut first_by_speed = std::collections::HashMap::with_capacity(steps.len());
+        let first_at_speed = (0u32..)
+            .zip(&steps)
+            .map(|(k, s)| *first_by_speed.entry(s.speed_mps.to_bits()).or_insert(k))
+            .collect();
         Kinematics {
             name: cycle.name().to_string(),
             scheme,
             steps,
+            first_at_speed,
             samples: cycle.len(),
             idle_samples: cycle.idle_samples(),
             duration_s: cycle.duration_s(),
@@ -172,6 +179,13 @@ impl Kinematics {
     /// The steps k = 1..N−1.
     pub fn steps(&self) -> &[Step] {
         &self.steps
+    }
+
+    /// Per step, the index of the first step with the same evaluation speed
+    /// (to the bit; its own index for the first): what depends on the
+    /// speed alone, computed there, holds here.
+    pub fn first_at_speed(&self) -> &[u32] {
+        &self.first_at_speed
     }
 
     /// Number of samples N of the cycle.
@@ -227,6 +241,22 @@ mod tests {
         assert_eq!((s.speed_mps, s.accel_mps2), (1.0, 2.0));
         assert!((s.sin_grade - 0.05f64.atan().sin()).abs() < 1e-15);
         assert_eq!(k.distance_m(), 2.0);
+    }
+
+    #[test]
+    fn each_step_knows_the_first_step_at_its_speed() {
+        let cycle = DriveCycle::new(
+            "repeats",
+            vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
+            vec![0.0, 2.0, 0.0, 2.0, 2.0, 0.0],
+            None,
+        )
+        .unwrap();
+        // Midpoint speeds 1, 1, 1, 2, 1; backward 2, 0, 2, 2, 0.
+        let midpoint = Kinematics::new(&cycle, Scheme::Midpoint);
+        assert_eq!(midpoint.first_at_speed(), [0, 0, 0, 3, 0]);
+        let backward = Kinematics::new(&cycle, Scheme::Backward);
+        assert_eq!(backward.first_at_speed(), [0, 1, 0, 0, 1]);
     }
 
     #[test]

@@ -274,23 +274,39 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
     ) -> CycleGears<'_, E, M> {
         let gear_count = self.gearbox.gear_count();
         let steps = forces.kinematics().steps().len();
-        let mut gears = Vec::with_capacity(steps * gear_count);
+        let first_at_speed = forces.kinematics().first_at_speed();
+        let mut gears: Vec<Option<GearAtStep<_, _>>> = Vec::with_capacity(steps * gear_count);
         let mut regen = Vec::with_capacity(steps);
-        for (step, kind, force_n) in forces.steps_at(mass_kg) {
+        let mut kinds = Vec::with_capacity(steps);
+        for (k, (step, kind, force_n)) in forces.steps_at(mass_kg).enumerate() {
             let first = gears.len();
-            gears.extend((0..gear_count).map(|gear| {
-                if kind == StepKind::Standstill {
-                    return None;
-                }
+            // An earlier step at this speed holds its gears' speeds and
+            // machines, the engine too where it propelled.
+            let earlier = first_at_speed[k] as usize;
+            let reuse = earlier < k
+                && kinds[earlier] != StepKind::Standstill
+                && (kinds[earlier] == StepKind::Propulsion || kind != StepKind::Propulsion);
+            kinds.push(kind);
+            for gear in 0..gear_count {
                 let with_engine = kind == StepKind::Propulsion;
-                let at = self.gear_speed_with(gear, step.speed_mps, r_w, with_engine)?;
-                Some(GearAtStep {
+                let speed = if kind == StepKind::Standstill {
+                    None
+                } else if reuse {
+                    gears[earlier * gear_count + gear].map(|g| {
+                        let engine = if with_engine { g.at.engine } else { None };
+                        (GearSpeed { engine, ..g.at }, g.envelope_terminal_w)
+                    })
+                } else {
+                    self.gear_speed_with(gear, step.speed_mps, r_w, with_engine)
+                        .map(|at| (at, envelope_terminal_w(&at.motor)))
+                };
+                gears.push(speed.map(|(at, envelope_terminal_w)| GearAtStep {
                     at,
                     force_n,
                     input_torque_nm: self.gearbox.input_torque_nm(gear, force_n, r_w),
-                    envelope_terminal_w: envelope_terminal_w(&at.motor),
-                })
-            }));
+                    envelope_terminal_w,
+                }));
+            }
             let row = &gears[first..];
             regen.push((kind == StepKind::Braking).then(|| {
                 let demand = WheelDemand {

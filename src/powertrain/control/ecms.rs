@@ -103,33 +103,31 @@ impl Ecms {
     /// and P_term falls, dropping where the motor turns generator (its
     /// branch (e·T + T_loss)·ω tends to T_loss·ω at T → 0⁻), so that bound
     /// is lowest at lo, at hi or just past the kink T_e = T_in. Less 10⁻⁹ of
-    /// its terms for rounding.
+    /// its terms for rounding (which also covers the rounding of the
+    /// powers, computed here from the lines rather than as splits).
     #[inline]
-    fn floor<'o, O: SplitOffer>(
-        offer: &'o O,
-        config: &O::Config<'o>,
-        motor: MotorLines,
-        pack: &PackState,
+    fn floor<C: SplitConfig>(
+        config: &C,
+        (engine, motor): (FuelLine, MotorLines),
+        accessory_w: f64,
         s: f64,
         (lo, hi): (f64, f64),
     ) -> f64 {
         let mut floor = f64::INFINITY;
         let mut scale = 0.0;
         let mut bound = |fuel_w: f64, terminal_w: f64| {
-            floor = floor.min(fuel_w + s * pack.electrical.chemical_w_floor(terminal_w));
+            floor = floor.min(fuel_w + s * terminal_w);
             scale += fuel_w.abs() + s * terminal_w.abs();
         };
-        for engine_nm in [lo, hi] {
-            if let Some(step) = offer.split(config, engine_nm) {
-                bound(step.fuel_w, step.terminal_w);
-            }
-        }
+        let fuel_w = |engine_nm: f64| (engine_nm + engine.loss_torque_nm) * engine.fuel_w_per_nm;
         let input_nm = config.input_torque_nm();
+        for engine_nm in [lo, hi] {
+            let motor_w = config.motor_electrical_w(input_nm - engine_nm);
+            bound(fuel_w(engine_nm), motor_w + accessory_w);
+        }
         if lo < input_nm && input_nm < hi {
-            if let Some(step) = offer.split(config, input_nm) {
-                let generating_w = motor.loss_torque_nm * config.speed_radps();
-                bound(step.fuel_w, generating_w + offer.accessory_w());
-            }
+            let generating_w = motor.loss_torque_nm * config.speed_radps();
+            bound(fuel_w(input_nm), generating_w + accessory_w);
         }
         floor - 1e-9 * scale
     }
@@ -319,7 +317,7 @@ impl Controller for Ecms {
             match self.minimiser {
                 Minimiser::FewCandidates => match config.lines() {
                     Some(lines) => {
-                        if Self::floor(offer, &config, lines.1, pack, s, range) > choice.bound() {
+                        if Self::floor(&config, lines, accessory_w, s, range) > choice.bound() {
                             continue;
                         }
                         let candidates =

@@ -79,6 +79,9 @@ pub trait SplitConfig: Copy {
     /// The motor torque whose electrical power is `power_w` at this speed, N·m.
     fn motor_torque_for_power_nm(&self, power_w: f64) -> f64;
 
+    /// The motor's electrical power at torque `torque_nm` at this speed, W.
+    fn motor_electrical_w(&self, torque_nm: f64) -> f64;
+
     /// The affine engine fuel line and motor branches at this speed, when
     /// both models have them (the closed-form ECMS candidates need them).
     fn lines(&self) -> Option<(FuelLine, MotorLines)>;

@@ -60,6 +60,11 @@ impl<EA: EngineAtSpeed, MA: MotorAtSpeed> SplitConfig for GearState<EA, MA> {
     }
 
     #[inline]
+    fn motor_electrical_w(&self, torque_nm: f64) -> f64 {
+        self.motor.electrical_power_w(torque_nm)
+    }
+
+    #[inline]
     fn lines(&self) -> Option<(FuelLine, MotorLines)> {
         Some((self.engine?.fuel_line()?, self.motor.lines()?))
     }

@@ -21,6 +21,16 @@ pub struct Segment {
     pub weight: f64,
 }
 
+/// The cell of an axis a lookup last fell in, for a caller whose positions
+/// move little from one lookup to the next (a SOC from step to step): the
+/// next lookup tries that cell before it searches, with the same result
+/// (as GSL's interpolation accelerator). Any value is valid; start from
+/// `SegmentCursor::default()`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SegmentCursor {
+    lower: usize,
+}
+
 /// A validated 1-D table y(x): strictly increasing finite x, finite y of the
 /// same length, at least two points. Units are those of the caller's axes.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,6 +70,24 @@ impl Table1D {
     #[inline]
     pub fn segment(&self, x: f64) -> Segment {
         self.x.segment(x)
+    }
+
+    /// [`Table1D::segment`] from the cell `cursor` holds, which it then
+    /// holds: the same segment, without a search while `x` stays in it.
+    #[inline]
+    pub fn segment_from(&self, x: f64, cursor: &mut SegmentCursor) -> Segment {
+        let (axis, lower) = (&self.x.values, cursor.lower);
+        // The cell with x₀ ≤ x < x₁ is the one the search finds (x is then
+        // below the last point; at the first point the weight is 0 either way).
+        if lower + 1 < axis.len() && axis[lower] <= x && x < axis[lower + 1] {
+            return Segment {
+                lower,
+                weight: (x - axis[lower]) * self.x.inverse_widths[lower],
+            };
+        }
+        let segment = self.x.segment(x);
+        cursor.lower = segment.lower;
+        segment
     }
 
     /// The value at a [`Segment`] of this table's axis (or of an identical one).
@@ -448,6 +476,35 @@ mod tests {
             positions.extend(values[1..values.len() - 1].iter().copied());
             for x in positions.into_iter().filter(|x| *x > low && *x < high) {
                 proptest::prop_assert_eq!(axis.upper(x), bisected(&values, x), "x = {}", x);
+            }
+        }
+
+        /// From any cursor, a lookup finds the segment the search finds,
+        /// and leaves the cursor on its cell: along a path that moves by
+        /// small and large steps, off the ends and through NaN.
+        #[test]
+        fn a_lookup_from_a_cursor_finds_what_the_search_finds(
+            steps in proptest::collection::vec(1e-3_f64..1e2, 1..20),
+            path in proptest::collection::vec(-0.2_f64..1.2, 1..60),
+            start in 0usize..30,
+        ) {
+            let mut values = vec![0.0];
+            for step in &steps {
+                values.push(values[values.len() - 1] + step);
+            }
+            let table = Table1D::new("a", values.clone(), values.clone()).unwrap();
+            let span = values[values.len() - 1];
+            let mut cursor = SegmentCursor { lower: start };
+            let positions = path.iter().map(|a| a * span).chain(values.iter().copied());
+            for x in positions.chain([f64::NAN, values[1]]) {
+                let got = table.segment_from(x, &mut cursor);
+                let expected = table.segment(x);
+                proptest::prop_assert_eq!(got.lower, expected.lower, "x = {}", x);
+                proptest::prop_assert!(
+                    got.weight.to_bits() == expected.weight.to_bits(),
+                    "x = {}: {} against {}", x, got.weight, expected.weight
+                );
+                proptest::prop_assert_eq!(cursor.lower, expected.lower);
             }
         }
 

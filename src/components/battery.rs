@@ -36,6 +36,7 @@
 //! `series` (default 1).
 
 use crate::error::{require_non_negative, Error, Result};
+use crate::table::SegmentCursor;
 use crate::units::C_PER_AH;
 
 mod cell;
@@ -47,6 +48,14 @@ pub trait Battery {
     /// Open-circuit voltage and resistances at state of charge `soc`
     /// (fraction): one table lookup for a whole step.
     fn electrical_state(&self, soc: f64) -> PackElectrical;
+
+    /// [`Battery::electrical_state`], the table lookup started from
+    /// `cursor` (which then holds the SOC's cell): the same state, cheaper
+    /// for a SOC that moves little from one call to the next.
+    #[inline]
+    fn electrical_state_from(&self, soc: f64, _cursor: &mut SegmentCursor) -> PackElectrical {
+        self.electrical_state(soc)
+    }
 
     /// Largest discharge and charge terminal powers (both ≥ 0) over a step
     /// of `dt_s` from `soc` with electrical state `state`, respecting the
@@ -114,7 +123,20 @@ pub trait Battery {
     /// `window`: its electrical state and power limits.
     #[inline]
     fn pack_state(&self, soc: f64, window: SocWindow, dt_s: f64) -> PackState {
-        let electrical = self.electrical_state(soc);
+        self.pack_state_from(soc, window, dt_s, &mut SegmentCursor::default())
+    }
+
+    /// [`Battery::pack_state`], the table lookup started from `cursor`
+    /// ([`Battery::electrical_state_from`]).
+    #[inline]
+    fn pack_state_from(
+        &self,
+        soc: f64,
+        window: SocWindow,
+        dt_s: f64,
+        cursor: &mut SegmentCursor,
+    ) -> PackState {
+        let electrical = self.electrical_state_from(soc, cursor);
         let (max_discharge_w, max_charge_w) =
             self.window_limits_with(&electrical, soc, window.min, window.max, dt_s);
         PackState {
@@ -130,6 +152,11 @@ impl<B: Battery> Battery for &B {
     #[inline(always)]
     fn electrical_state(&self, soc: f64) -> PackElectrical {
         (**self).electrical_state(soc)
+    }
+
+    #[inline(always)]
+    fn electrical_state_from(&self, soc: f64, cursor: &mut SegmentCursor) -> PackElectrical {
+        (**self).electrical_state_from(soc, cursor)
     }
 
     #[inline(always)]
@@ -195,6 +222,17 @@ impl<B: Battery> Battery for &B {
     #[inline(always)]
     fn pack_state(&self, soc: f64, window: SocWindow, dt_s: f64) -> PackState {
         (**self).pack_state(soc, window, dt_s)
+    }
+
+    #[inline(always)]
+    fn pack_state_from(
+        &self,
+        soc: f64,
+        window: SocWindow,
+        dt_s: f64,
+        cursor: &mut SegmentCursor,
+    ) -> PackState {
+        (**self).pack_state_from(soc, window, dt_s, cursor)
     }
 }
 
@@ -545,7 +583,12 @@ impl Battery for CellPack {
 
     #[inline]
     fn electrical_state(&self, soc: f64) -> PackElectrical {
-        let cell = self.cell.state(soc);
+        self.electrical_state_from(soc, &mut SegmentCursor::default())
+    }
+
+    #[inline]
+    fn electrical_state_from(&self, soc: f64, cursor: &mut SegmentCursor) -> PackElectrical {
+        let cell = self.cell.state_from(soc, cursor);
         PackElectrical {
             v_oc: f64::from(self.series) * cell.ocv_v,
             r_charge_ohm: self.resistance_factor * cell.r_charge_ohm,
@@ -631,6 +674,13 @@ impl Battery for BatteryModel {
     fn electrical_state(&self, soc: f64) -> PackElectrical {
         match self {
             BatteryModel::Cells(p) => p.electrical_state(soc),
+        }
+    }
+
+    #[inline(always)]
+    fn electrical_state_from(&self, soc: f64, cursor: &mut SegmentCursor) -> PackElectrical {
+        match self {
+            BatteryModel::Cells(p) => p.electrical_state_from(soc, cursor),
         }
     }
 

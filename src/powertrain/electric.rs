@@ -26,6 +26,7 @@ use crate::components::motor::{
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, MotorMap};
 use crate::kinematics::{Step, StepKind};
+use crate::table::SegmentCursor;
 
 /// The electrical side shared by electrified powertrains (`[electrical]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,19 +76,23 @@ impl<M, B, T> Electric<M, B, T> {
 }
 
 impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
-    /// Serves one step from state of charge `soc`.
+    /// Serves one step's `demand` from state of charge `soc` within
+    /// `window`, the battery's table search from `soc_cell`.
     #[inline]
     fn serve_step(
         &self,
         kind: StepKind,
         step: &Step,
-        force_n: f64,
+        demand: &WheelDemand,
         soc: f64,
-        r_w: f64,
         window: SocWindow,
+        soc_cell: &mut SegmentCursor,
     ) -> StepOutcome {
+        let (force_n, r_w) = (demand.force_n, demand.wheel_radius_m);
         let speed = self.reduction.input_speed_radps(0, step.speed_mps, r_w);
-        let pack = self.battery.pack_state(soc, window, step.dt_s);
+        let pack = self
+            .battery
+            .pack_state_from(soc, window, step.dt_s, soc_cell);
         let over_speed = speed > self.motor.max_speed_radps();
         let wheel_w = force_n * step.speed_mps;
         let torque_nm = match kind {
@@ -188,6 +193,8 @@ impl<M: Motor, B: Battery, T: Transmission> Electric<M, B, T> {
 struct Server<'a, P> {
     pt: &'a P,
     window: SocWindow,
+    /// The SOC's cell in the battery's tables at the last step.
+    soc_cell: SegmentCursor,
 }
 
 /// A pass over `forces` within `window`, run with the motor as its
@@ -217,6 +224,7 @@ impl<M, B: Battery, T: Transmission, O: FnMut(&StepRecord<'_>)> MotorVisitor
         let mut server = Server {
             pt: &concrete,
             window: self.window,
+            soc_cell: SegmentCursor::default(),
         };
         run_steps(&mut server, self.forces, self.pass, 0.0, self.observe)
     }
@@ -231,9 +239,8 @@ impl<M: Motor, B: Battery, T: Transmission> StepServer for Server<'_, Electric<M
         demand: &WheelDemand,
         soc: f64,
     ) -> StepOutcome {
-        let r_w = demand.wheel_radius_m;
         self.pt
-            .serve_step(kind, step, demand.force_n, soc, r_w, self.window)
+            .serve_step(kind, step, demand, soc, self.window, &mut self.soc_cell)
     }
 }
 

@@ -5,7 +5,7 @@
 //! Reading cell files is the loader's job (`config`).
 
 use crate::error::{require_positive, Error, Result};
-use crate::table::Table1D;
+use crate::table::{SegmentCursor, Table1D};
 
 /// The values a cell is built from (SI: Ah, V, kg, A, Ω).
 #[derive(Debug, Clone, PartialEq)]
@@ -155,7 +155,14 @@ impl Cell {
     /// tables share the SOC axis).
     #[inline]
     pub fn state(&self, soc: f64) -> CellState {
-        let at = self.ocv_v.segment(soc);
+        self.state_from(soc, &mut SegmentCursor::default())
+    }
+
+    /// [`Cell::state`], the table search started from `cursor` (which
+    /// then holds the SOC's cell).
+    #[inline]
+    pub fn state_from(&self, soc: f64, cursor: &mut SegmentCursor) -> CellState {
+        let at = self.ocv_v.segment_from(soc, cursor);
         CellState {
             ocv_v: self.ocv_v.value_at(at),
             r_charge_ohm: self.r_charge_ohm.value_at(at),

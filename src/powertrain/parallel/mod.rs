@@ -39,6 +39,7 @@ use crate::components::motor::{full_load_torque_nm, Motor, MotorModel, MotorVisi
 use crate::components::transmission::{Gearbox, Transmission};
 use crate::components::{CycleForces, EngineMap, MotorMap};
 use crate::kinematics::{Step, StepKind};
+use crate::table::SegmentCursor;
 
 /// Hybrid settings (`[hybrid]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -202,65 +203,6 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         best
     }
 
-    /// Serves one step from `soc` with `controller` for propulsion, the
-    /// gears as `offer` has them.
-    #[inline]
-    fn serve_step(
-        &self,
-        kind: StepKind,
-        step: &Step,
-        demand: &WheelDemand,
-        soc: f64,
-        controller: &mut impl Controller,
-        offer: &StepOffer<'_, '_, E, M, B, T>,
-    ) -> StepOutcome {
-        let pack = self.battery.pack_state(soc, self.window, step.dt_s);
-        let (served, full_load) = match kind {
-            StepKind::Standstill => (self.standstill(), false),
-            StepKind::Braking => (self.regen(offer, demand, &pack), false),
-            StepKind::Propulsion => match controller.propulsion(offer, demand, &pack, soc) {
-                Some(step) => (step, false),
-                None => (self.full_assist(offer, demand, &pack), true),
-            },
-        };
-        let battery = self
-            .battery
-            .step_with(&pack.electrical, soc, served.terminal_w, step.dt_s);
-        let wheel_w = match kind {
-            StepKind::Standstill => 0.0,
-            _ => demand.power_w() - served.deficit_w,
-        };
-        let input_w = (served.engine_torque_nm + served.motor_torque_nm) * served.input_speed_radps;
-        StepOutcome {
-            mode: served.mode,
-            gear: (served.mode != Mode::Standstill).then_some(served.gear),
-            engine_speed_radps: served.engine_speed_radps,
-            engine_torque_nm: served.engine_torque_nm,
-            fuel_w: served.fuel_w,
-            engine_shaft_w: served.engine_torque_nm * served.engine_speed_radps,
-            engine_on: served.engine_on(),
-            motor_speed_radps: served.input_speed_radps,
-            motor_torque_nm: served.motor_torque_nm,
-            motor_electrical_w: served.motor_electrical_w,
-            battery,
-            battery_limited: battery.limited,
-            battery_share: 1.0,
-            wheel_w,
-            deficit_w: served.deficit_w,
-            over_speed: false,
-            full_load,
-            losses: StepLosses {
-                driveline_w: input_w - (wheel_w + served.friction_w),
-                slip_w: 0.0,
-                friction_w: served.friction_w,
-                motor_w: served.motor_electrical_w
-                    - served.motor_torque_nm * served.input_speed_radps,
-                accessory_w: self.electrical.accessory_w,
-            },
-            equivalence_factor: served.equivalence_factor,
-        }
-    }
-
     /// The configured charge-sustaining controller with base equivalence
     /// factor `factor` (ECMS's s₀; the thermostat's gear-choice factor).
     pub(crate) fn cs_controller(&self, factor: f64, minimiser: Minimiser) -> CsController {
@@ -312,11 +254,15 @@ struct Server<'a, 'g, E: Engine, M: Motor, B, T, C> {
     gears: Option<&'g CycleGears<'a, E, M>>,
     /// Index of the step served next.
     next_step: usize,
+    /// The SOC's cell in the battery's tables at the last step.
+    soc_cell: SegmentCursor,
 }
 
 impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
     for Server<'_, '_, E, M, B, T, C>
 {
+    /// Serves one step from `soc` with the pass's controller for
+    /// propulsion, the gears shared when the pass has them.
     #[inline]
     fn serve(
         &mut self,
@@ -330,8 +276,54 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission, C: Controller> StepServer
             None => StepOffer::new(self.pt, None),
         };
         self.next_step += 1;
-        self.pt
-            .serve_step(kind, step, demand, soc, &mut self.controller, &offer)
+        let pt = self.pt;
+        let pack = pt
+            .battery
+            .pack_state_from(soc, pt.window, step.dt_s, &mut self.soc_cell);
+        let (served, full_load) = match kind {
+            StepKind::Standstill => (pt.standstill(), false),
+            StepKind::Braking => (pt.regen(&offer, demand, &pack), false),
+            StepKind::Propulsion => match self.controller.propulsion(&offer, demand, &pack, soc) {
+                Some(step) => (step, false),
+                None => (pt.full_assist(&offer, demand, &pack), true),
+            },
+        };
+        let battery = pt
+            .battery
+            .step_with(&pack.electrical, soc, served.terminal_w, step.dt_s);
+        let wheel_w = match kind {
+            StepKind::Standstill => 0.0,
+            _ => demand.power_w() - served.deficit_w,
+        };
+        let input_w = (served.engine_torque_nm + served.motor_torque_nm) * served.input_speed_radps;
+        StepOutcome {
+            mode: served.mode,
+            gear: (served.mode != Mode::Standstill).then_some(served.gear),
+            engine_speed_radps: served.engine_speed_radps,
+            engine_torque_nm: served.engine_torque_nm,
+            fuel_w: served.fuel_w,
+            engine_shaft_w: served.engine_torque_nm * served.engine_speed_radps,
+            engine_on: served.engine_on(),
+            motor_speed_radps: served.input_speed_radps,
+            motor_torque_nm: served.motor_torque_nm,
+            motor_electrical_w: served.motor_electrical_w,
+            battery,
+            battery_limited: battery.limited,
+            battery_share: 1.0,
+            wheel_w,
+            deficit_w: served.deficit_w,
+            over_speed: false,
+            full_load,
+            losses: StepLosses {
+                driveline_w: input_w - (wheel_w + served.friction_w),
+                slip_w: 0.0,
+                friction_w: served.friction_w,
+                motor_w: served.motor_electrical_w
+                    - served.motor_torque_nm * served.input_speed_radps,
+                accessory_w: pt.electrical.accessory_w,
+            },
+            equivalence_factor: served.equivalence_factor,
+        }
     }
 }
 
@@ -502,6 +494,7 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
             controller,
             gears,
             next_step: pass.first_step,
+            soc_cell: SegmentCursor::default(),
         };
         run_steps(&mut server, forces, pass, self.hybrid.start_fuel_j, observe)
     }

@@ -223,17 +223,6 @@ impl<B: Battery> Battery for &B {
     fn pack_state(&self, soc: f64, window: SocWindow, dt_s: f64) -> PackState {
         (**self).pack_state(soc, window, dt_s)
     }
-
-    #[inline(always)]
-    fn pack_state_from(
-        &self,
-        soc: f64,
-        window: SocWindow,
-        dt_s: f64,
-        cursor: &mut SegmentCursor,
-    ) -> PackState {
-        (**self).pack_state_from(soc, window, dt_s, cursor)
-    }
 }
 
 /// The outcome of a battery step.

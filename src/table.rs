@@ -80,10 +80,7 @@ impl Table1D {
         // The cell with x₀ ≤ x < x₁ is the one the search finds (x is then
         // below the last point; at the first point the weight is 0 either way).
         if lower + 1 < axis.len() && axis[lower] <= x && x < axis[lower + 1] {
-            return Segment {
-                lower,
-                weight: (x - axis[lower]) * self.x.inverse_widths[lower],
-            };
+            return self.x.in_cell(lower, x);
         }
         let segment = self.x.segment(x);
         cursor.lower = segment.lower;
@@ -220,12 +217,17 @@ impl Axis {
                 weight: 1.0,
             };
         }
-        let i = self.upper(x);
-        // At most 1: x − x₀ rounds to at most w = x₁ − x₀, and w·fl(1/w)
-        // is within 2⁻⁵³ of 1, which rounds to at most 1.
+        self.in_cell(self.upper(x) - 1, x)
+    }
+
+    /// `x` in cell `lower` (x₀ ≤ x < x₁). Its weight is at most 1: x − x₀
+    /// rounds to at most w = x₁ − x₀, and w·fl(1/w) is within 2⁻⁵³ of 1,
+    /// which rounds to at most 1.
+    #[inline]
+    fn in_cell(&self, lower: usize, x: f64) -> Segment {
         Segment {
-            lower: i - 1,
-            weight: (x - axis[i - 1]) * self.inverse_widths[i - 1],
+            lower,
+            weight: (x - self.values[lower]) * self.inverse_widths[lower],
         }
     }
 

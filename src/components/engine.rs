@@ -235,6 +235,14 @@ pub struct FuelLine {
     pub fuel_w_per_nm: f64,
 }
 
+impl FuelLine {
+    /// Fuel power at brake torque `torque_nm` (N·m), W.
+    #[inline]
+    pub fn fuel_w(&self, torque_nm: f64) -> f64 {
+        (torque_nm + self.loss_torque_nm) * self.fuel_w_per_nm
+    }
+}
+
 /// A Willans engine at one crank speed (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedPoint {
@@ -262,15 +270,23 @@ impl EngineAtSpeed for SpeedPoint {
 
     #[inline]
     fn fuel_power_w(&self, torque_nm: f64) -> f64 {
-        (torque_nm + self.loss_torque_nm) * self.fuel_w_per_nm
+        self.line().fuel_w(torque_nm)
     }
 
     #[inline]
     fn fuel_line(&self) -> Option<FuelLine> {
-        Some(FuelLine {
+        Some(self.line())
+    }
+}
+
+impl SpeedPoint {
+    /// Its fuel line.
+    #[inline]
+    fn line(&self) -> FuelLine {
+        FuelLine {
             loss_torque_nm: self.loss_torque_nm,
             fuel_w_per_nm: self.fuel_w_per_nm,
-        })
+        }
     }
 }
 
@@ -443,7 +459,7 @@ impl EngineAtSpeed for ModelPoint<'_> {
     #[inline(always)]
     fn fuel_power_w(&self, torque_nm: f64) -> f64 {
         match self.fuel {
-            PointFuel::Line(line) => (torque_nm + line.loss_torque_nm) * line.fuel_w_per_nm,
+            PointFuel::Line(line) => line.fuel_w(torque_nm),
             PointFuel::Map(engine) => engine.fuel_power_at(self.speed_radps, torque_nm),
         }
     }

@@ -31,10 +31,9 @@
 //! error is estimated as [`CURVATURE_UNCERTAINTY`] of the term with
 //! κ = |Δx/Δρ| (s̄ moves less than s₀: that κ is the larger). For other
 //! knobs κ is taken as 1, not corrected for, and the whole term is the
-//! error. After [`MAX_CS_RUNS`]
-//! runs the bracket is interpolated, or without one the closest run's
-//! leftover chemical energy is charged to fuel at the base factor (flagged
-//! [`Balance::Unbalanced`]).
+//! error. After [`MAX_CS_RUNS`] runs the bracket is interpolated, or without
+//! one the closest run's leftover chemical energy is charged to fuel at the
+//! base factor (flagged [`Balance::Unbalanced`]).
 
 use super::hybrid::{Balance, CsRun};
 use crate::powertrain::{CsKnob, CycleTotals, HybridSetup};

@@ -119,15 +119,14 @@ impl Ecms {
             floor = floor.min(fuel_w + s * terminal_w);
             scale += fuel_w.abs() + s * terminal_w.abs();
         };
-        let fuel_w = |engine_nm: f64| (engine_nm + engine.loss_torque_nm) * engine.fuel_w_per_nm;
         let input_nm = config.input_torque_nm();
         for engine_nm in [lo, hi] {
             let motor_w = config.motor_electrical_w(input_nm - engine_nm);
-            bound(fuel_w(engine_nm), motor_w + accessory_w);
+            bound(engine.fuel_w(engine_nm), motor_w + accessory_w);
         }
         if lo < input_nm && input_nm < hi {
             let generating_w = motor.loss_torque_nm * config.speed_radps();
-            bound(fuel_w(input_nm), generating_w + accessory_w);
+            bound(engine.fuel_w(input_nm), generating_w + accessory_w);
         }
         floor - 1e-9 * scale
     }

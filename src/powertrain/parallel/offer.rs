@@ -285,15 +285,14 @@ impl<E: Engine, M: Motor, B: Battery, T: Transmission> Parallel<E, M, B, T> {
         let mut kinds = Vec::with_capacity(steps);
         for (k, (step, kind, force_n)) in forces.steps_at(mass_kg).enumerate() {
             let first = gears.len();
-            // An earlier step at this speed holds its gears' speeds and
-            // machines, the engine too where it propelled.
+            // An earlier step at this speed (moving as this one does: a
+            // standstill step is one at zero speed) holds its gears' speeds
+            // and machines, the engine too where it propelled.
+            let with_engine = kind == StepKind::Propulsion;
             let earlier = first_at_speed[k] as usize;
-            let reuse = earlier < k
-                && kinds[earlier] != StepKind::Standstill
-                && (kinds[earlier] == StepKind::Propulsion || kind != StepKind::Propulsion);
+            let reuse = earlier < k && (kinds[earlier] == StepKind::Propulsion || !with_engine);
             kinds.push(kind);
             for gear in 0..gear_count {
-                let with_engine = kind == StepKind::Propulsion;
                 let speed = if kind == StepKind::Standstill {
                     None
                 } else if reuse {
